@@ -1,0 +1,1 @@
+//! Rigid structures (ship bow, cylinder, cone, sphere).

@@ -1,0 +1,11 @@
+//! icepd: bond-based peridynamics (PMB) for ice loads on ships and structures in level ice.
+//!
+//! The library knows nothing of the command line; `icepd-cli` is a thin layer over it.
+//! Module map: `lattice` (boxes, indices, stencils) · `material` (PMB micro-modulus, critical
+//! stretch) · `bonds` (bond state, damage, the force kernel) · `integrator` (velocity Verlet,
+//! stable time step, dynamic relaxation) · `forces` (gravity, buoyancy) · `contact` (short-range
+//! forces, cell lists) · `bodies` (rigid structures) · `scenario` (TOML input) · `output` (CSV,
+//! VTU/PVD, PNG) · `analysis` (loads, periods, fragments) · `empirical` (Lindqvist).
+pub mod bodies;
+pub mod empirical;
+pub mod output;

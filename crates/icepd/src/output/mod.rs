@@ -1,0 +1,1 @@
+//! Output writers: CSV, VTU/PVD, PNG.
