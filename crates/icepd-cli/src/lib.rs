@@ -1,1 +1,272 @@
-pub fn run() -> anyhow::Result<()> { Ok(()) } pub fn main() -> std::process::ExitCode { std::process::ExitCode::SUCCESS }
+//! The `icepd` command line: a thin layer over the `icepd` library.
+use anyhow::{Context, Result};
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use icepd::bonds::SurfaceCorrection;
+use icepd::specimen::{self, Load, SpecimenConfig};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+pub mod convergence;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "icepd",
+    version,
+    about = "Peridynamic ice loads on ships and structures in level ice"
+)]
+pub struct Cli {
+    /// Worker threads (default: all cores).
+    #[arg(long, global = true)]
+    pub threads: Option<usize>,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Uniaxial tension or compression test of the paper's 70 × 70 × 175 mm ice specimen.
+    Specimen(SpecimenArgs),
+    /// Convergence study of the specimen over lattice spacings and horizon ratios (Tables 1–3).
+    Convergence(convergence::ConvergenceArgs),
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum LoadArg {
+    Tension,
+    Compression,
+}
+
+impl From<LoadArg> for Load {
+    fn from(l: LoadArg) -> Load {
+        match l {
+            LoadArg::Tension => Load::Tension,
+            LoadArg::Compression => Load::Compression,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum OnOff {
+    On,
+    Off,
+}
+
+impl OnOff {
+    pub fn surface(self) -> SurfaceCorrection {
+        match self {
+            OnOff::On => SurfaceCorrection::Energy,
+            OnOff::Off => SurfaceCorrection::Off,
+        }
+    }
+}
+
+/// Options shared by the specimen tests.
+#[derive(Args, Debug, Clone)]
+pub struct SpecimenOptions {
+    /// Loading velocity of the moving grip (m/s).
+    #[arg(long, default_value_t = 0.01)]
+    pub velocity: f64,
+    /// Use only the test's own critical stretch (s0t in tension, s0c in compression).
+    #[arg(long)]
+    pub single_stretch: bool,
+    /// Surface correction for particles near free surfaces.
+    #[arg(long, value_enum, default_value_t = OnOff::On)]
+    pub surface_correction: OnOff,
+    /// Partial volumes of neighbour cells cut by the horizon.
+    #[arg(long, value_enum, default_value_t = OnOff::On)]
+    pub partial_volume: OnOff,
+}
+
+#[derive(Args, Debug)]
+pub struct SpecimenArgs {
+    /// Load case.
+    #[arg(long, value_enum)]
+    pub load: LoadArg,
+    /// Lattice spacing (m).
+    #[arg(long, default_value_t = 0.005)]
+    pub dx: f64,
+    /// Horizon ratio m = δ/dx.
+    #[arg(long, default_value_t = 3.015)]
+    pub m: f64,
+    #[command(flatten)]
+    pub opts: SpecimenOptions,
+    /// Output folder.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Allow writing into a folder that already holds results.
+    #[arg(long)]
+    pub overwrite: bool,
+}
+
+impl SpecimenOptions {
+    pub fn config(&self, load: Load, dx: f64, m: f64) -> SpecimenConfig {
+        let mut cfg = SpecimenConfig::paper(load, dx);
+        cfg.m = m;
+        cfg.velocity = self.velocity;
+        cfg.single_stretch = self.single_stretch;
+        cfg.surface_correction = self.surface_correction.surface();
+        cfg.partial_volume = match self.partial_volume {
+            OnOff::On => icepd::lattice::PartialVolume::Linear,
+            OnOff::Off => icepd::lattice::PartialVolume::Off,
+        };
+        cfg
+    }
+}
+
+/// Entry point of the binary: runs the command line and maps errors to exit codes
+/// (2 for bad input, 1 for failures during a run).
+pub fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() {
+                ExitCode::from(2)
+            } else {
+                ExitCode::SUCCESS
+            };
+        }
+    };
+    init_logging();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            if e.downcast_ref::<InputError>().is_some() {
+                ExitCode::from(2)
+            } else {
+                ExitCode::from(1)
+            }
+        }
+    }
+}
+
+/// An error in the user's input (exit code 2).
+#[derive(Debug)]
+pub struct InputError(pub String);
+impl std::fmt::Display for InputError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+impl std::error::Error for InputError {}
+
+pub fn input_error(msg: impl Into<String>) -> anyhow::Error {
+    anyhow::Error::new(InputError(msg.into()))
+}
+
+fn init_logging() {
+    let filter = tracing_subscriber::EnvFilter::try_from_env("ICEPD_LOG")
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .with_target(false)
+        .without_time()
+        .try_init();
+}
+
+/// Runs a parsed command line.
+pub fn run(cli: Cli) -> Result<()> {
+    if let Some(t) = cli.threads {
+        if t == 0 || t > 1024 {
+            return Err(input_error(format!("--threads {t}: must be in 1..=1024")));
+        }
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(t)
+            .build_global()
+            .ok();
+    }
+    let start = Instant::now();
+    tracing::info!(
+        "icepd {} | {} | {} threads",
+        env!("CARGO_PKG_VERSION"),
+        std::env::args().collect::<Vec<_>>().join(" "),
+        rayon::current_num_threads()
+    );
+    let r = match cli.command {
+        Command::Specimen(a) => cmd_specimen(&a),
+        Command::Convergence(a) => convergence::run(&a),
+    };
+    tracing::info!(
+        "done in {:.1} s, peak memory {:.1} MB",
+        start.elapsed().as_secs_f64(),
+        peak_rss_bytes() as f64 / 1e6
+    );
+    r
+}
+
+/// Peak resident memory of this process (bytes), from /proc/self/status; 0 where unknown.
+pub fn peak_rss_bytes() -> u64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| {
+                l.split_whitespace()
+                    .nth(1)
+                    .and_then(|v| v.parse::<u64>().ok())
+            })
+        })
+        .map(|kb| kb * 1024)
+        .unwrap_or(0)
+}
+
+/// Refuses to write into a folder that already holds a run's results unless `overwrite`.
+pub fn prepare_out_dir(dir: &Path, marker: &str, overwrite: bool) -> Result<()> {
+    if dir.join(marker).exists() && !overwrite {
+        return Err(input_error(format!(
+            "output folder {} already holds results ({marker}); choose another --out or pass --overwrite",
+            dir.display()
+        )));
+    }
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))
+}
+
+fn cmd_specimen(a: &SpecimenArgs) -> Result<()> {
+    let cfg = a.opts.config(a.load.into(), a.dx, a.m);
+    cfg.validate().map_err(input_error)?;
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("runs/specimen-{}", cfg.load.name())));
+    prepare_out_dir(&out, "summary.json", a.overwrite)?;
+    let res = run_specimen_logged(&cfg);
+    res.write(&out)
+        .with_context(|| format!("writing results to {}", out.display()))?;
+    let s = &res.summary;
+    println!(
+        "{} dx={} m m={} ({} particles, {} bonds): critical load {:.1} N (experiment {:.1} N, error {:+.1}%), strength {:.3} MPa, apparent E {:.3} GPa (extensometer {:.3} GPa), {} steps of {:.3e} s in {:.1} s",
+        s.load.name(),
+        s.dx_m,
+        s.m,
+        s.particles,
+        s.bonds,
+        s.critical_load_n,
+        s.experiment_n,
+        100.0 * s.relative_error,
+        s.strength_pa / 1e6,
+        s.apparent_youngs_modulus_pa / 1e9,
+        s.extensometer_youngs_modulus_pa / 1e9,
+        s.steps,
+        s.dt_s,
+        s.wall_s
+    );
+    println!("results in {}", out.display());
+    Ok(())
+}
+
+pub fn run_specimen_logged(cfg: &SpecimenConfig) -> specimen::SpecimenResult {
+    let t0 = Instant::now();
+    specimen::run(cfg, |p| {
+        tracing::info!(
+            "step {:>8}  t {:.5e} s  load {:>10.1} N  peak {:>10.1} N  broken {:>8}  {:.1} µs/step",
+            p.step,
+            p.time_s,
+            p.force_n,
+            p.peak_n,
+            p.broken,
+            1e6 * t0.elapsed().as_secs_f64() / p.step as f64
+        )
+    })
+}

@@ -7,5 +7,10 @@
 //! forces, cell lists) · `bodies` (rigid structures) · `scenario` (TOML input) · `output` (CSV,
 //! VTU/PVD, PNG) · `analysis` (loads, periods, fragments) · `empirical` (Lindqvist).
 pub mod bodies;
+pub mod bonds;
 pub mod empirical;
+pub mod integrator;
+pub mod lattice;
+pub mod material;
 pub mod output;
+pub mod specimen;
