@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
+pub mod cmd_lindqvist;
 pub mod convergence;
 
 #[derive(Parser, Debug)]
@@ -29,6 +30,8 @@ pub enum Command {
     Specimen(SpecimenArgs),
     /// Convergence study of the specimen over lattice spacings and horizon ratios (Tables 1–3).
     Convergence(convergence::ConvergenceArgs),
+    /// Lindqvist's empirical level-ice resistance (Eqs. 12–16), defaults from the paper's Table 4.
+    Lindqvist(cmd_lindqvist::LindqvistArgs),
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -188,6 +191,7 @@ pub fn run(cli: Cli) -> Result<()> {
     let r = match cli.command {
         Command::Specimen(a) => cmd_specimen(&a),
         Command::Convergence(a) => convergence::run(&a),
+        Command::Lindqvist(a) => cmd_lindqvist::run(&a),
     };
     tracing::info!(
         "done in {:.1} s, peak memory {:.1} MB",

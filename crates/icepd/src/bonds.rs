@@ -79,6 +79,9 @@ pub struct PdBody {
     /// Rows of y per thread chunk (≥ stencil reach, so a chunk writes only itself and the next).
     chunk_rows: usize,
     broken_total: u64,
+    /// (2R+1)³ table over lattice offsets: +(oi+1) for a positive offset, −(oi+1) for the
+    /// negative of one, 0 outside the stencil. Used to tell bonded pairs in contact search.
+    offset_table: Vec<i32>,
 }
 
 impl PdBody {
@@ -131,6 +134,16 @@ impl PdBody {
             }
         }
         let chunk_rows = (stencil.reach as usize).max(4);
+        let r = stencil.reach;
+        let side = (2 * r + 1) as usize;
+        let mut offset_table = vec![0i32; side * side * side];
+        for (oi, o) in offsets.iter().enumerate() {
+            for (sgn, val) in [(1, oi as i32 + 1), (-1, -(oi as i32 + 1))] {
+                let k = ((sgn * o.d[0] + r) as usize)
+                    + side * (((sgn * o.d[1] + r) as usize) + side * ((sgn * o.d[2] + r) as usize));
+                offset_table[k] = val;
+            }
+        }
         let mut body = PdBody {
             lattice,
             stencil,
@@ -147,6 +160,7 @@ impl PdBody {
             alive,
             chunk_rows,
             broken_total: 0,
+            offset_table,
         };
         if surface_correction == SurfaceCorrection::Energy {
             body.corr = body.energy_correction_factors();
@@ -184,6 +198,30 @@ impl PdBody {
         let row = iy + self.lattice.ny * iz;
         let w = self.alive[(oi * self.lattice.rows() + row) * self.words_per_row + ix / 64];
         (w >> (ix % 64)) & 1 == 1
+    }
+
+    /// For particles i and j: `Some(intact)` if they were bonded in the reference configuration,
+    /// `None` if j is outside i's family.
+    #[inline]
+    pub fn bond_between(&self, i: usize, j: usize) -> Option<bool> {
+        let ci = self.lattice.coords(i);
+        let cj = self.lattice.coords(j);
+        let r = self.stencil.reach as i64;
+        let side = (2 * r + 1) as usize;
+        let d = [
+            cj[0] as i64 - ci[0] as i64,
+            cj[1] as i64 - ci[1] as i64,
+            cj[2] as i64 - ci[2] as i64,
+        ];
+        if d.iter().any(|c| c.abs() > r) {
+            return None;
+        }
+        let k = (d[0] + r) as usize + side * ((d[1] + r) as usize + side * (d[2] + r) as usize);
+        match self.offset_table[k] {
+            0 => None,
+            v if v > 0 => Some(self.is_alive(v as usize - 1, i)),
+            v => Some(self.is_alive((-v) as usize - 1, j)),
+        }
     }
 
     /// Break bond (i, offset oi) irreversibly (used to pre-crack or in tests).

@@ -8,7 +8,9 @@
 //! VTU/PVD, PNG) · `analysis` (loads, periods, fragments) · `empirical` (Lindqvist).
 pub mod bodies;
 pub mod bonds;
+pub mod contact;
 pub mod empirical;
+pub mod forces;
 pub mod integrator;
 pub mod lattice;
 pub mod material;

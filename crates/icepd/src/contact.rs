@@ -1,0 +1,329 @@
+//! Short-range contact forces (Eq. 10) between a rigid structure and the ice, and between ice
+//! particles that are not bonded, with cell lists.
+//!
+//! Eq. 10 as printed, f = (y_j − y_k)/|y_j − y_k| · min{0, c_sh(|y_j − y_k|/(2 r_sh) − 1)}, points
+//! from j towards k, i.e. it would attract; Silling (2000) and Madenci & Oterkus (2014) define
+//! it as a repulsion. icepd uses the repulsive form: the force density on j is
+//! c_sh (1 − r/(2 r_sh)) (y_j − y_k)/r for r < 2 r_sh, in N/m⁶ like a bond force density, so the
+//! force in newtons between two particles is f · V_j · V_k (docs/model.md).
+
+use crate::bonds::{PdBody, Real};
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// Contact parameters: c_sh = `stiffness_factor`·c and r_sh = `radius_factor`·dx.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ContactParams {
+    /// c_sh / c (paper: 5).
+    pub stiffness_factor: f64,
+    /// r_sh / dx (paper: 0.5).
+    pub radius_factor: f64,
+    /// Contact between ice particles that are not bonded (fragments colliding and stacking).
+    pub ice_ice: bool,
+    /// Cell-list skin for ice–ice contact, as a fraction of dx.
+    pub skin_factor: f64,
+}
+
+impl Default for ContactParams {
+    fn default() -> Self {
+        ContactParams {
+            stiffness_factor: 5.0,
+            radius_factor: 0.5,
+            ice_ice: true,
+            skin_factor: 0.3,
+        }
+    }
+}
+
+/// Most contact partners one particle is assumed to have when the contact stiffness enters the
+/// stable time step: a wall of structure particles at spacing ≤ dx touches at most 4–5, and
+/// close-packed fragments add a few more.
+pub const CONTACT_PARTNERS_FOR_DT: f64 = 8.0;
+
+/// Contact stiffness per particle for the stable time step (N/m⁴): partners · c_sh · V / (2 r_sh).
+pub fn contact_stiffness(c: f64, dx: f64, p: &ContactParams) -> f64 {
+    let c_sh = p.stiffness_factor * c;
+    let r_sh = p.radius_factor * dx;
+    CONTACT_PARTNERS_FOR_DT * c_sh * dx * dx * dx / (2.0 * r_sh)
+}
+
+/// A uniform grid of cells over a set of points, stored as CSR (cell → point indices), points
+/// sorted by cell with ties in index order so iteration is deterministic.
+#[derive(Clone, Debug, Default)]
+pub struct CellGrid {
+    pub origin: [f64; 3],
+    pub cell: f64,
+    pub dims: [usize; 3],
+    pub start: Vec<u32>,
+    pub ids: Vec<u32>,
+}
+
+impl CellGrid {
+    /// Bins `points` (given by an accessor) into cells of size `cell`; the grid covers their
+    /// bounding box, capped at `max_cells` cells per axis (points outside clamp to the border).
+    pub fn build(n: usize, point: impl Fn(usize) -> [f64; 3], cell: f64, max_cells: usize) -> Self {
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for i in 0..n {
+            let p = point(i);
+            for k in 0..3 {
+                if p[k].is_finite() {
+                    lo[k] = lo[k].min(p[k]);
+                    hi[k] = hi[k].max(p[k]);
+                }
+            }
+        }
+        if n == 0 || !lo[0].is_finite() {
+            return CellGrid {
+                origin: [0.0; 3],
+                cell,
+                dims: [1, 1, 1],
+                start: vec![0, 0],
+                ids: vec![],
+            };
+        }
+        let mut dims = [1usize; 3];
+        for k in 0..3 {
+            dims[k] = (((hi[k] - lo[k]) / cell).floor() as usize + 1).clamp(1, max_cells);
+        }
+        let mut g = CellGrid {
+            origin: lo,
+            cell,
+            dims,
+            start: vec![0; dims[0] * dims[1] * dims[2] + 1],
+            ids: vec![0; n],
+        };
+        let keys: Vec<u32> = (0..n).map(|i| g.cell_of(point(i)) as u32).collect();
+        for &k in &keys {
+            g.start[k as usize + 1] += 1;
+        }
+        for c in 0..g.start.len() - 1 {
+            g.start[c + 1] += g.start[c];
+        }
+        let mut fill = g.start.clone();
+        for (i, &k) in keys.iter().enumerate() {
+            g.ids[fill[k as usize] as usize] = i as u32;
+            fill[k as usize] += 1;
+        }
+        g
+    }
+
+    #[inline]
+    fn axis(&self, k: usize, x: f64) -> usize {
+        let c = ((x - self.origin[k]) / self.cell).floor();
+        if c.is_nan() || c < 0.0 {
+            0
+        } else {
+            (c as usize).min(self.dims[k] - 1)
+        }
+    }
+
+    #[inline]
+    pub fn cell_of(&self, p: [f64; 3]) -> usize {
+        self.axis(0, p[0]) + self.dims[0] * (self.axis(1, p[1]) + self.dims[1] * self.axis(2, p[2]))
+    }
+
+    /// Whether p lies within `margin` of the grid's box.
+    #[inline]
+    pub fn near(&self, p: [f64; 3], margin: f64) -> bool {
+        (0..3).all(|k| {
+            p[k] >= self.origin[k] - margin
+                && p[k] <= self.origin[k] + self.dims[k] as f64 * self.cell + margin
+        })
+    }
+
+    /// Calls f(j) for every point in the 27 cells around p.
+    #[inline]
+    pub fn for_neighbours(&self, p: [f64; 3], mut f: impl FnMut(usize)) {
+        let c = [self.axis(0, p[0]), self.axis(1, p[1]), self.axis(2, p[2])];
+        let r = |k: usize| c[k].saturating_sub(1)..=(c[k] + 1).min(self.dims[k] - 1);
+        for z in r(2) {
+            for y in r(1) {
+                let row = self.dims[0] * (y + self.dims[1] * z);
+                let xr = r(0);
+                let a = self.start[row + xr.start()] as usize;
+                let b = self.start[row + xr.end() + 1] as usize;
+                for &j in &self.ids[a..b] {
+                    f(j as usize);
+                }
+            }
+        }
+    }
+}
+
+/// A rigid structure discretised as particles (body frame), with its static cell grid.
+pub struct StructureParticles {
+    pub points: Vec<DVec3>,
+    /// Volume attributed to each structure particle (m³); icepd uses the ice's dx³.
+    pub volume: f64,
+    grid: CellGrid,
+}
+
+impl StructureParticles {
+    pub fn new(points: Vec<DVec3>, volume: f64, contact_range: f64) -> Self {
+        let grid = CellGrid::build(points.len(), |i| points[i].to_array(), contact_range, 4096);
+        StructureParticles {
+            points,
+            volume,
+            grid,
+        }
+    }
+}
+
+/// Adds the structure–ice contact force densities to `body.force` and returns the ice load on
+/// the structure (Eq. 11), F = Σ_k Σ_i f_sh(k, i) V_k V_i (N), summed in f64 in a fixed order.
+/// `pos` holds the ice particles' current positions; `origin` the structure's position.
+pub fn structure_ice(
+    body: &mut PdBody,
+    pos: &[Vec<Real>; 3],
+    structure: &StructureParticles,
+    origin: DVec3,
+    params: &ContactParams,
+) -> [f64; 3] {
+    let dx = body.lattice.dx;
+    let c_sh = params.stiffness_factor * body.micro_modulus;
+    let range = 2.0 * params.radius_factor * dx;
+    let vk = structure.volume;
+    let vi = body.lattice.volume();
+    let grid = &structure.grid;
+    let pts = &structure.points;
+    const CH: usize = 2048;
+    let [fx, fy, fz] = &mut body.force;
+    let partial: Vec<[f64; 3]> = fx
+        .par_chunks_mut(CH)
+        .zip(fy.par_chunks_mut(CH))
+        .zip(fz.par_chunks_mut(CH))
+        .enumerate()
+        .map(|(c, ((fx, fy), fz))| {
+            let mut load = [0.0f64; 3];
+            for l in 0..fx.len() {
+                let i = c * CH + l;
+                let p = [
+                    pos[0][i] as f64 - origin.x,
+                    pos[1][i] as f64 - origin.y,
+                    pos[2][i] as f64 - origin.z,
+                ];
+                if !grid.near(p, range) {
+                    continue;
+                }
+                let pv = DVec3::from_array(p);
+                let mut f = DVec3::ZERO;
+                grid.for_neighbours(p, |k| {
+                    let d = pv - pts[k];
+                    let r = d.length();
+                    if r < range && r > 0.0 {
+                        // Repulsive Eq. 10: force density on the ice particle, N/m⁶ × V_k.
+                        f += d * (c_sh * (1.0 - r / range) / r * vk);
+                    }
+                });
+                if f != DVec3::ZERO {
+                    fx[l] += f.x as Real;
+                    fy[l] += f.y as Real;
+                    fz[l] += f.z as Real;
+                    load[0] -= f.x * vi;
+                    load[1] -= f.y * vi;
+                    load[2] -= f.z * vi;
+                }
+            }
+            load
+        })
+        .collect();
+    let mut total = [0.0f64; 3];
+    for p in partial {
+        for k in 0..3 {
+            total[k] += p[k];
+        }
+    }
+    total
+}
+
+/// Ice–ice contact between particles that are not bonded (never were, or whose bond broke).
+pub struct IceContact {
+    grid: CellGrid,
+    built_at: [Vec<Real>; 3],
+    pub rebuilds: u64,
+}
+
+impl IceContact {
+    pub fn new(n: usize) -> Self {
+        IceContact {
+            grid: CellGrid::default(),
+            built_at: [vec![Real::NAN; n], vec![Real::NAN; n], vec![Real::NAN; n]],
+            rebuilds: 0,
+        }
+    }
+
+    /// Adds ice–ice contact force densities to `body.force`.
+    pub fn apply(&mut self, body: &mut PdBody, pos: &[Vec<Real>; 3], params: &ContactParams) {
+        let n = body.len();
+        let dx = body.lattice.dx;
+        let range = 2.0 * params.radius_factor * dx;
+        let skin = params.skin_factor * dx;
+        // Rebuild when any particle has moved more than half the skin since the last build.
+        let half2 = (0.5 * skin * 0.5 * skin) as Real;
+        let moved = (0..n).into_par_iter().any(|i| {
+            let dxp = pos[0][i] - self.built_at[0][i];
+            let dyp = pos[1][i] - self.built_at[1][i];
+            let dzp = pos[2][i] - self.built_at[2][i];
+            !(dxp * dxp + dyp * dyp + dzp * dzp <= half2)
+        });
+        if moved {
+            self.grid = CellGrid::build(
+                n,
+                |i| [pos[0][i] as f64, pos[1][i] as f64, pos[2][i] as f64],
+                range + skin,
+                2048,
+            );
+            for k in 0..3 {
+                self.built_at[k].copy_from_slice(&pos[k]);
+            }
+            self.rebuilds += 1;
+        }
+        let c_sh = params.stiffness_factor * body.micro_modulus;
+        let vj = body.lattice.volume();
+        let grid = &self.grid;
+        let range2 = (range * range) as Real;
+        let bodyr: &PdBody = body;
+        // Forces are computed per particle from all its partners (each pair seen from both
+        // ends), so no two tasks write the same particle and the order is fixed.
+        let forces: Vec<(u32, [Real; 3])> = (0..n)
+            .into_par_iter()
+            .with_min_len(1024)
+            .flat_map_iter(|i| {
+                let p = [pos[0][i] as f64, pos[1][i] as f64, pos[2][i] as f64];
+                let mut f = [0.0f64; 3];
+                let mut any = false;
+                grid.for_neighbours(p, |j| {
+                    if j == i {
+                        return;
+                    }
+                    let d = [
+                        pos[0][i] - pos[0][j],
+                        pos[1][i] - pos[1][j],
+                        pos[2][i] - pos[2][j],
+                    ];
+                    let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                    if r2 >= range2 || r2 == 0.0 {
+                        return;
+                    }
+                    if bodyr.bond_between(i, j) == Some(true) {
+                        return;
+                    }
+                    let r = (r2 as f64).sqrt();
+                    let s = c_sh * (1.0 - r / range) / r * vj;
+                    for k in 0..3 {
+                        f[k] += d[k] as f64 * s;
+                    }
+                    any = true;
+                });
+                any.then_some((i as u32, [f[0] as Real, f[1] as Real, f[2] as Real]))
+            })
+            .collect();
+        for (i, f) in forces {
+            for k in 0..3 {
+                body.force[k][i as usize] += f[k];
+            }
+        }
+    }
+}
