@@ -6,10 +6,15 @@
 
 pub mod atomic;
 pub mod csv;
+pub mod plot;
 pub mod vtk;
 
 pub use atomic::{replace_atomic_via_path, write_atomic, write_atomic_with};
 pub use csv::{CsvWriter, FloatFormat};
+pub use plot::{
+    line_plot_png, scatter_field_png, ColourMap, FieldImage, LegendPosition, LinePlot, Polyline,
+    Series, SeriesStyle, FONT_FAMILY,
+};
 pub use vtk::{
     write_vtu, write_vtu_with, PvdWriter, ScalarData, Vec3Data, VtkEncoding, VtuFrame, VTK_VERTEX,
 };
