@@ -8,6 +8,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 pub mod cmd_lindqvist;
+pub mod cmd_run;
 pub mod convergence;
 
 #[derive(Parser, Debug)]
@@ -26,6 +27,10 @@ pub struct Cli {
 
 #[derive(Subcommand, Debug)]
 pub enum Command {
+    /// Run a level-ice scenario (default: the built-in demo of a bow breaking level ice).
+    Run(cmd_run::RunArgs),
+    /// Validate a scenario and print what it resolves to (particles, bonds, time step, memory).
+    Check(cmd_run::CheckArgs),
     /// Uniaxial tension or compression test of the paper's 70 × 70 × 175 mm ice specimen.
     Specimen(SpecimenArgs),
     /// Convergence study of the specimen over lattice spacings and horizon ratios (Tables 1–3).
@@ -189,6 +194,8 @@ pub fn run(cli: Cli) -> Result<()> {
         rayon::current_num_threads()
     );
     let r = match cli.command {
+        Command::Run(a) => cmd_run::run(&a),
+        Command::Check(a) => cmd_run::check(&a),
         Command::Specimen(a) => cmd_specimen(&a),
         Command::Convergence(a) => convergence::run(&a),
         Command::Lindqvist(a) => cmd_lindqvist::run(&a),

@@ -16,3 +16,6 @@ pub mod lattice;
 pub mod material;
 pub mod output;
 pub mod specimen;
+pub mod analysis;
+pub mod scenario;
+pub mod sim;
