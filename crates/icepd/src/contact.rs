@@ -155,7 +155,8 @@ impl CellGrid {
 /// A rigid structure discretised as particles (body frame), with its static cell grid.
 pub struct StructureParticles {
     pub points: Vec<DVec3>,
-    /// Volume attributed to each structure particle (m³); icepd uses the ice's dx³.
+    /// Volume attributed to each structure particle (m³): spacing² · dx, a patch of a shell one
+    /// ice lattice spacing thick.
     pub volume: f64,
     grid: CellGrid,
 }

@@ -135,7 +135,7 @@ pub struct StructureConfig {
     /// Clearance between the structure and the ice edge at t = 0 (m).
     #[serde(default = "default_gap")]
     pub start_gap_m: f64,
-    /// Spacing of the structure's surface particles (m); default: the ice's dx.
+    /// Spacing of the structure's surface particles (m); default: dx/2.
     #[serde(default)]
     pub particle_spacing_m: Option<f64>,
     /// Lateral offset of the track from the sheet's centreline (m).

@@ -110,10 +110,15 @@ impl Simulation {
             .build()
             .map_err(|e| SimError::Input(format!("structure.shape.{}", e)))?;
         let speed = s.speed_m_per_s();
-        let spacing = s.structure.particle_spacing_m.unwrap_or(dx);
+        let spacing = s
+            .structure
+            .particle_spacing_m
+            .unwrap_or(crate::bodies::DEFAULT_SPACING_OVER_DX * dx);
         let points = shape.surface_points(spacing);
         let range = 2.0 * s.contact.radius_factor * dx;
-        let structure_particles = StructureParticles::new(points, lattice.volume(), range);
+        // Each surface particle stands for a patch spacing² of a shell one dx thick, so the
+        // contact stiffness of the hull does not depend on the chosen spacing.
+        let structure_particles = StructureParticles::new(points, spacing * spacing * dx, range);
         // Place the structure so that it clears the ice box by start_gap + contact range.
         let ext = lattice.extent();
         let box_min = DVec3::new(origin[0], origin[1], origin[2]);

@@ -176,6 +176,8 @@ impl ShipBow {
     fn side_generator_closest(&self, p: DVec3, s: f64) -> (f64, DVec3) {
         let c = self.waterline_point(s);
         let (lo, hi) = self.t_range(s);
+        // Rounding can leave hi a hair below lo where the generator degenerates to a point.
+        let hi = hi.max(lo);
         let t = (p - c).dot(self.d).clamp(lo, hi);
         let q = c + self.d * t;
         ((q - p).length_squared(), q)
