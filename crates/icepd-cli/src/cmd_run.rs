@@ -77,18 +77,40 @@ pub fn check(a: &CheckArgs) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
         println!("scenario: {}", s.title);
-        println!("ice lattice: {} × {} × {} = {} particles, dx = {} m, horizon = {:.4} m", r.lattice[0], r.lattice[1], r.lattice[2], r.particles, r.dx_m, r.horizon_m);
-        println!("bonds: {} unique ({} directed); fixed particles: {}", r.bonds, 2 * r.bonds, r.fixed_particles);
-        println!("structure: {} particles, starts at x = {:.3} m, speed {:.4} m/s", r.structure_particles, r.structure_start_x_m, r.speed_m_per_s);
-        println!("time step: {:.4e} s (stable limit {:.4e} s); {} steps for {} s", r.dt_s, r.stable_dt_s, r.steps, s.run.duration_s);
-        println!("memory estimate: {:.1} MB; estimated wall time: {:.0} s on {} threads", r.memory_estimate_bytes as f64 / 1e6, est_s, rayon::current_num_threads());
+        println!(
+            "ice lattice: {} × {} × {} = {} particles, dx = {} m, horizon = {:.4} m",
+            r.lattice[0], r.lattice[1], r.lattice[2], r.particles, r.dx_m, r.horizon_m
+        );
+        println!(
+            "bonds: {} unique ({} directed); fixed particles: {}",
+            r.bonds,
+            2 * r.bonds,
+            r.fixed_particles
+        );
+        println!(
+            "structure: {} particles, starts at x = {:.3} m, speed {:.4} m/s",
+            r.structure_particles, r.structure_start_x_m, r.speed_m_per_s
+        );
+        println!(
+            "time step: {:.4e} s (stable limit {:.4e} s); {} steps for {} s",
+            r.dt_s, r.stable_dt_s, r.steps, s.run.duration_s
+        );
+        println!(
+            "memory estimate: {:.1} MB; estimated wall time: {:.0} s on {} threads",
+            r.memory_estimate_bytes as f64 / 1e6,
+            est_s,
+            rayon::current_num_threads()
+        );
     }
     Ok(())
 }
 
 pub fn run(a: &RunArgs) -> Result<()> {
     let (s, name) = load(a.scenario.as_deref())?;
-    let out = a.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(&name));
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("runs").join(&name));
     {
         let sim = Simulation::new(&s).map_err(|e| input_error(e.to_string()))?;
         check_dt(&sim, a.force)?;
@@ -150,6 +172,9 @@ pub fn run(a: &RunArgs) -> Result<()> {
         summary.ms_per_step,
         peak_rss_bytes() as f64 / 1e6
     );
-    println!("results in {}/ (summary.json, ice_load.csv, plots/, images/, vtk/ice.pvd)", out.display());
+    println!(
+        "results in {}/ (summary.json, ice_load.csv, plots/, images/, vtk/ice.pvd)",
+        out.display()
+    );
     Ok(())
 }

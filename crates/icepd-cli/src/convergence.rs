@@ -89,8 +89,8 @@ fn write_tables(
             r.wall_s
         ));
     }
-    icepd::output::write_atomic(&out.join("convergence.csv"), csv.as_bytes())?;
+    icepd::output::write_atomic(out.join("convergence.csv"), csv.as_bytes())?;
     let md = convergence_markdown(load, rows, dxs, ms);
-    icepd::output::write_atomic(&out.join("convergence.md"), md.as_bytes())?;
+    icepd::output::write_atomic(out.join("convergence.md"), md.as_bytes())?;
     Ok(())
 }

@@ -79,6 +79,8 @@ pub struct PdBody {
     /// Rows of y per thread chunk (≥ stencil reach, so a chunk writes only itself and the next).
     chunk_rows: usize,
     broken_total: u64,
+    /// 1 for a particle that has lost at least one bond (kept up to date by the kernel).
+    pub damaged: Vec<u8>,
     /// (2R+1)³ table over lattice offsets: +(oi+1) for a positive offset, −(oi+1) for the
     /// negative of one, 0 outside the stencil. Used to tell bonded pairs in contact search.
     offset_table: Vec<i32>,
@@ -160,6 +162,7 @@ impl PdBody {
             alive,
             chunk_rows,
             broken_total: 0,
+            damaged: vec![0; n],
             offset_table,
         };
         if surface_correction == SurfaceCorrection::Energy {
@@ -232,6 +235,14 @@ impl PdBody {
         if (self.alive[k] >> (ix % 64)) & 1 == 1 {
             self.alive[k] &= !(1u64 << (ix % 64));
             self.broken_total += 1;
+            let o = self.offsets[oi].d;
+            let j = self.lattice.index(
+                (ix as i64 + o[0] as i64) as usize,
+                iy + o[1] as usize,
+                (iz as i64 + o[2] as i64) as usize,
+            );
+            self.damaged[i] = 1;
+            self.damaged[j] = 1;
         }
     }
 
@@ -413,12 +424,14 @@ impl PdBody {
             SyncPtr(self.force[2].as_mut_ptr()),
         ];
         let aptr = SyncPtr(self.alive.as_mut_ptr());
+        let dptr = SyncPtr(self.damaged.as_mut_ptr());
         let mut broken = 0u64;
         for colour in 0..2 {
             let ctx = KernelCtx {
                 body: self,
                 fptr,
                 aptr,
+                dptr,
             };
             broken += (0..nchunks)
                 .into_par_iter()
@@ -427,7 +440,7 @@ impl PdBody {
                     let y0 = k * ctx.body.chunk_rows;
                     let y1 = (y0 + ctx.body.chunk_rows).min(ny);
                     // SAFETY: chunks of one colour are at least `reach` rows apart, and a chunk
-                    // writes forces only to its own rows and the next `reach` rows, and bond
+                    // writes forces and damage flags only to its own rows and the next `reach` rows, and bond
                     // bits only of its own rows; so tasks of one colour touch disjoint memory.
                     unsafe { ctx.rows(y0, y1) }
                 })
@@ -452,152 +465,284 @@ struct KernelCtx<'a> {
     body: &'a PdBody,
     fptr: [SyncPtr<Real>; 3],
     aptr: SyncPtr<u64>,
+    dptr: SyncPtr<u8>,
 }
 unsafe impl Sync for KernelCtx<'_> {}
 
-const LANES: usize = 64;
+thread_local! {
+    /// Per-thread scratch of the kernel (bond forces of a same-row offset, lane masks); grows
+    /// once to the row length, so the step loop does not allocate.
+    static SCRATCH: std::cell::RefCell<Vec<Real>> = const { std::cell::RefCell::new(Vec::new()) };
+}
 
 impl KernelCtx<'_> {
     /// Bond forces of all bonds whose first end lies in rows y0..y1.
     unsafe fn rows(&self, y0: usize, y1: usize) -> u64 {
+        if self.body.surface_correction == SurfaceCorrection::Off {
+            self.rows_impl::<false>(y0, y1)
+        } else {
+            self.rows_impl::<true>(y0, y1)
+        }
+    }
+
+    unsafe fn rows_impl<const CORR: bool>(&self, y0: usize, y1: usize) -> u64 {
         let b = self.body;
         let l = &b.lattice;
         let (nx, ny, nz) = (l.nx, l.ny, l.nz);
         let rows = l.rows();
         let wpr = b.words_per_row;
-        let s0t = b.pmb.s0_tension as Real;
-        let s0c = -(b.pmb.s0_compression as Real);
+        let lim = Limits {
+            s0t: b.pmb.s0_tension as Real,
+            s0c: -(b.pmb.s0_compression as Real),
+        };
         let mut broken = 0u64;
-        let mut tmp = [[0.0 as Real; LANES]; 3];
-        for iz in 0..nz {
-            for iy in y0..y1 {
-                let ri = iy + ny * iz;
-                for (oi, o) in b.offsets.iter().enumerate() {
-                    let jy = iy + o.d[1] as usize;
-                    let jz = iz as i64 + o.d[2] as i64;
-                    if jy >= ny || jz < 0 || jz >= nz as i64 {
-                        continue;
-                    }
-                    let rj = jy + ny * jz as usize;
-                    let (lo, hi) = x_range(nx, o.d[0]);
-                    if lo >= hi {
-                        continue;
-                    }
-                    let ibase = ri * nx;
-                    let jbase = (rj * nx) as isize + o.d[0] as isize;
-                    let wbase = (oi * rows + ri) * wpr;
-                    let mut w = lo / LANES;
-                    while w * LANES < hi {
-                        let a = (w * LANES).max(lo);
-                        let e = ((w + 1) * LANES).min(hi);
-                        let len = e - a;
-                        let word_ptr = self.aptr.0.add(wbase + w);
-                        let word = *word_ptr;
-                        let sh = a - w * LANES;
-                        let mask = if len == 64 {
-                            u64::MAX
+        SCRATCH.with(|cell| {
+            let mut scratch = cell.borrow_mut();
+            if scratch.len() < 4 * nx {
+                scratch.resize(4 * nx, 0.0);
+            }
+            let (mask, tmp) = scratch.split_at_mut(nx);
+            for iz in 0..nz {
+                for iy in y0..y1 {
+                    let ri = iy + ny * iz;
+                    for (oi, o) in b.offsets.iter().enumerate() {
+                        let jy = iy + o.d[1] as usize;
+                        let jz = iz as i64 + o.d[2] as i64;
+                        if jy >= ny || jz < 0 || jz >= nz as i64 {
+                            continue;
+                        }
+                        let rj = jy + ny * jz as usize;
+                        let (lo, hi) = x_range(nx, o.d[0]);
+                        if lo >= hi {
+                            continue;
+                        }
+                        let n = hi - lo;
+                        let i0 = ri * nx + lo;
+                        let j0 = ((rj * nx + lo) as isize + o.d[0] as isize) as usize;
+                        let words = self.aptr.0.add((oi * rows + ri) * wpr);
+                        let state = row_state(words, lo, hi);
+                        if state == RowState::AllBroken {
+                            continue;
+                        }
+                        let masked = state == RowState::Mixed;
+                        if masked {
+                            for (k, m) in mask[..n].iter_mut().enumerate() {
+                                let x = lo + k;
+                                *m = ((*words.add(x / 64) >> (x % 64)) & 1) as Real;
+                            }
+                        }
+                        let u = [
+                            &b.u[0][i0..i0 + n],
+                            &b.u[1][i0..i0 + n],
+                            &b.u[2][i0..i0 + n],
+                            &b.u[0][j0..j0 + n],
+                            &b.u[1][j0..j0 + n],
+                            &b.u[2][j0..j0 + n],
+                        ];
+                        let g = [
+                            &b.corr[0][i0..i0 + n],
+                            &b.corr[1][i0..i0 + n],
+                            &b.corr[2][i0..i0 + n],
+                            &b.corr[0][j0..j0 + n],
+                            &b.corr[1][j0..j0 + n],
+                            &b.corr[2][j0..j0 + n],
+                        ];
+                        let m = if masked { Some(&mask[..n]) } else { None };
+                        let exceed = if ri != rj {
+                            // Different rows: write both ends directly (disjoint slices).
+                            let f = |k: usize, at: usize| {
+                                std::slice::from_raw_parts_mut(self.fptr[k].0.add(at), n)
+                            };
+                            bond_row::<CORR, true>(
+                                o,
+                                &u,
+                                &g,
+                                m,
+                                [f(0, i0), f(1, i0), f(2, i0)],
+                                [f(0, j0), f(1, j0), f(2, j0)],
+                                &lim,
+                            )
                         } else {
-                            ((1u64 << len) - 1) << sh
-                        };
-                        let live = word & mask;
-                        if live != 0 {
-                            let i0 = ibase + a;
-                            let j0 = (jbase + a as isize) as usize;
-                            let ui = [
-                                &b.u[0][i0..i0 + len],
-                                &b.u[1][i0..i0 + len],
-                                &b.u[2][i0..i0 + len],
-                            ];
-                            let uj = [
-                                &b.u[0][j0..j0 + len],
-                                &b.u[1][j0..j0 + len],
-                                &b.u[2][j0..j0 + len],
-                            ];
-                            let gi = [
-                                &b.corr[0][i0..i0 + len],
-                                &b.corr[1][i0..i0 + len],
-                                &b.corr[2][i0..i0 + len],
-                            ];
-                            let gj = [
-                                &b.corr[0][j0..j0 + len],
-                                &b.corr[1][j0..j0 + len],
-                                &b.corr[2][j0..j0 + len],
-                            ];
-                            let full = live == mask;
-                            let mut need_slow = !full;
-                            if full {
-                                need_slow =
-                                    bond_block_fast(o, ui, uj, gi, gj, &mut tmp, len, s0t, s0c);
-                            }
-                            if need_slow {
-                                let (new_word, nb) = bond_block_masked(
-                                    o,
-                                    ui,
-                                    uj,
-                                    gi,
-                                    gj,
-                                    &mut tmp,
-                                    len,
-                                    live >> sh,
-                                    s0t,
-                                    s0c,
-                                );
-                                broken += nb as u64;
-                                if nb > 0 {
-                                    *word_ptr = (word & !mask) | (new_word << sh);
-                                }
-                            }
-                            for k in 0..3 {
-                                let fi =
-                                    std::slice::from_raw_parts_mut(self.fptr[k].0.add(i0), len);
-                                for (f, t) in fi.iter_mut().zip(&tmp[k][..len]) {
+                            // Same row: bond forces into scratch, then applied to both ends.
+                            let (tx, rest) = tmp.split_at_mut(nx);
+                            let (ty, tz) = rest.split_at_mut(nx);
+                            let (tx, ty, tz) = (&mut tx[..n], &mut ty[..n], &mut tz[..n]);
+                            tx.fill(0.0);
+                            ty.fill(0.0);
+                            tz.fill(0.0);
+                            let e = bond_row::<CORR, false>(
+                                o,
+                                &u,
+                                &g,
+                                m,
+                                [tx, ty, tz],
+                                [&mut [], &mut [], &mut []],
+                                &lim,
+                            );
+                            for (k, t) in [&*tx, &*ty, &*tz].into_iter().enumerate() {
+                                let fi = std::slice::from_raw_parts_mut(self.fptr[k].0.add(i0), n);
+                                for (f, t) in fi.iter_mut().zip(t) {
                                     *f += *t;
                                 }
-                                let fj =
-                                    std::slice::from_raw_parts_mut(self.fptr[k].0.add(j0), len);
-                                for (f, t) in fj.iter_mut().zip(&tmp[k][..len]) {
+                                let fj = std::slice::from_raw_parts_mut(self.fptr[k].0.add(j0), n);
+                                for (f, t) in fj.iter_mut().zip(t) {
                                     *f -= *t;
                                 }
                             }
+                            e
+                        };
+                        if exceed {
+                            // Rare: clear the bits of the bonds that broke now (their force was
+                            // already masked out) and flag both ends as damaged.
+                            for k in 0..n {
+                                let x = lo + k;
+                                let w = words.add(x / 64);
+                                if (*w >> (x % 64)) & 1 == 0 {
+                                    continue;
+                                }
+                                let s = stretch_lane(o, &u, k);
+                                if !lim.ok(s) {
+                                    *w &= !(1u64 << (x % 64));
+                                    *self.dptr.0.add(i0 + k) = 1;
+                                    *self.dptr.0.add(j0 + k) = 1;
+                                    broken += 1;
+                                }
+                            }
                         }
-                        w += 1;
                     }
                 }
             }
-        }
+        });
         broken
     }
 }
 
-/// Bond forces of `len` consecutive intact bonds of one offset into `out`; returns the extreme
-/// stretches. The stretch is computed as (2ξ·η + η·η) / (|ξ| (y + |ξ|)), which equals
-/// (y − |ξ|)/|ξ| without the cancellation that f32 would suffer.
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn bond_block_fast(
-    o: &OffsetConst,
-    ui: [&[Real]; 3],
-    uj: [&[Real]; 3],
-    gi: [&[Real]; 3],
-    gj: [&[Real]; 3],
-    out: &mut [[Real; LANES]; 3],
-    len: usize,
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum RowState {
+    AllAlive,
+    AllBroken,
+    Mixed,
+}
+
+/// Whether the bonds of lanes lo..hi of one row and offset are all intact, all broken or mixed.
+#[inline]
+unsafe fn row_state(words: *const u64, lo: usize, hi: usize) -> RowState {
+    let (w0, w1) = (lo / 64, (hi - 1) / 64);
+    let (mut all, mut any) = (true, false);
+    for w in w0..=w1 {
+        let a = if w == w0 { lo % 64 } else { 0 };
+        let e = if w == w1 { (hi - 1) % 64 + 1 } else { 64 };
+        let m = if e - a == 64 {
+            u64::MAX
+        } else {
+            ((1u64 << (e - a)) - 1) << a
+        };
+        let v = *words.add(w) & m;
+        all &= v == m;
+        any |= v != 0;
+    }
+    if all {
+        RowState::AllAlive
+    } else if any {
+        RowState::Mixed
+    } else {
+        RowState::AllBroken
+    }
+}
+
+/// Stretch limits: intact while s0c ≤ s ≤ s0t (s0c negative).
+struct Limits {
     s0t: Real,
     s0c: Real,
+}
+
+impl Limits {
+    #[inline(always)]
+    fn ok(&self, s: Real) -> bool {
+        s <= self.s0t && s >= self.s0c
+    }
+}
+
+/// Stretch of lane k, computed exactly as in `bond_row`.
+#[inline(always)]
+fn stretch_lane(o: &OffsetConst, u: &[&[Real]; 6], k: usize) -> Real {
+    let hx = u[3][k] - u[0][k];
+    let hy = u[4][k] - u[1][k];
+    let hz = u[5][k] - u[2][k];
+    let ex = o.xi[0] + hx;
+    let ey = o.xi[1] + hy;
+    let ez = o.xi[2] + hz;
+    let y = (ex * ex + ey * ey + ez * ez).sqrt();
+    let num = hx * (o.xi[0] + ex) + hy * (o.xi[1] + ey) + hz * (o.xi[2] + ez);
+    let q = 1.0 / ((y + o.len) * y);
+    num * o.inv_len * q * y
+}
+
+/// Bond forces of one row of bonds of one offset (lanes k = 0..n: particle i = i0 + k, j = j0 +
+/// k). Adds +f to `fi` and, with `PAIR`, −f to `fj`. Bonds beyond the stretch limits carry no
+/// force (Eq. 6); returns whether any intact bond exceeded them (the caller then clears their
+/// bits). With `MASK`, `mask` (0/1 per lane) marks intact bonds of a partly broken row.
+///
+/// The stretch is (2ξ·η + η·η) / (|ξ| (y + |ξ|)), equal to (y − |ξ|)/|ξ| without the
+/// cancellation f32 would suffer. With the surface correction the bond factor is Madenci &
+/// Oterkus's G = [Σ_k n_k²/ḡ_k²]^(−1/2), ḡ_k = (g_k,i + g_k,j)/2, evaluated over a common
+/// denominator so one square root serves it.
+///
+/// Every slice is a separate parameter so the compiler knows they do not alias and vectorises
+/// the loop.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn bond_row_kernel<const CORR: bool, const MASK: bool, const PAIR: bool>(
+    o: &OffsetConst,
+    lim: &Limits,
+    uxi: &[Real],
+    uyi: &[Real],
+    uzi: &[Real],
+    uxj: &[Real],
+    uyj: &[Real],
+    uzj: &[Real],
+    gxi: &[Real],
+    gyi: &[Real],
+    gzi: &[Real],
+    gxj: &[Real],
+    gyj: &[Real],
+    gzj: &[Real],
+    mask: &[Real],
+    fxi: &mut [Real],
+    fyi: &mut [Real],
+    fzi: &mut [Real],
+    fxj: &mut [Real],
+    fyj: &mut [Real],
+    fzj: &mut [Real],
 ) -> bool {
-    let (uxi, uyi, uzi) = (&ui[0][..len], &ui[1][..len], &ui[2][..len]);
-    let (uxj, uyj, uzj) = (&uj[0][..len], &uj[1][..len], &uj[2][..len]);
-    let (gxi, gyi, gzi) = (&gi[0][..len], &gi[1][..len], &gi[2][..len]);
-    let (gxj, gyj, gzj) = (&gj[0][..len], &gj[1][..len], &gj[2][..len]);
-    let [ox, oy, oz] = out;
-    let (ox, oy, oz) = (&mut ox[..len], &mut oy[..len], &mut oz[..len]);
-    // An integer OR-reduction (not float min/max, which LLVM will not vectorise).
+    let n = fxi.len();
+    let (uxi, uyi, uzi) = (&uxi[..n], &uyi[..n], &uzi[..n]);
+    let (uxj, uyj, uzj) = (&uxj[..n], &uyj[..n], &uzj[..n]);
+    let (fyi, fzi) = (&mut fyi[..n], &mut fzi[..n]);
+    let (gxi, gyi, gzi, gxj, gyj, gzj) = if CORR {
+        (
+            &gxi[..n],
+            &gyi[..n],
+            &gzi[..n],
+            &gxj[..n],
+            &gyj[..n],
+            &gzj[..n],
+        )
+    } else {
+        (gxi, gyi, gzi, gxj, gyj, gzj)
+    };
+    let mask = if MASK { &mask[..n] } else { mask };
+    let (fxj, fyj, fzj) = if PAIR {
+        (&mut fxj[..n], &mut fyj[..n], &mut fzj[..n])
+    } else {
+        (fxj, fyj, fzj)
+    };
+    let [n2x, n2y, n2z] = o.n2;
     let mut exceed = 0u32;
-    let half = 0.5 as Real;
-    for l in 0..len {
-        let hx = uxj[l] - uxi[l];
-        let hy = uyj[l] - uyi[l];
-        let hz = uzj[l] - uzi[l];
+    for k in 0..n {
+        let hx = uxj[k] - uxi[k];
+        let hy = uyj[k] - uyi[k];
+        let hz = uzj[k] - uzi[k];
         let ex = o.xi[0] + hx;
         let ey = o.xi[1] + hy;
         let ez = o.xi[2] + hz;
@@ -606,70 +751,73 @@ fn bond_block_fast(
         let q = 1.0 / ((y + o.len) * y);
         let s_over_y = num * o.inv_len * q;
         let s = s_over_y * y;
-        exceed |= ((s > s0t) | (s < s0c)) as u32;
-        let (ax, ay, az) = (gxi[l] + gxj[l], gyi[l] + gyj[l], gzi[l] + gzj[l]);
-        let g = half / (o.n2[0] / (ax * ax) + o.n2[1] / (ay * ay) + o.n2[2] / (az * az)).sqrt();
-        let fs = o.coef * g * s_over_y;
-        ox[l] = fs * ex;
-        oy[l] = fs * ey;
-        oz[l] = fs * ez;
+        let bad = !(s <= lim.s0t && s >= lim.s0c);
+        let live: Real = if MASK { mask[k] } else { 1.0 };
+        exceed |= (bad & (live != 0.0)) as u32;
+        let keep: Real = if bad { 0.0 } else { live };
+        let mut fs = o.coef * s_over_y * keep;
+        if CORR {
+            let ax = gxi[k] + gxj[k];
+            let ay = gyi[k] + gyj[k];
+            let az = gzi[k] + gzj[k];
+            let (ax2, ay2, az2) = (ax * ax, ay * ay, az * az);
+            let den = n2x * ay2 * az2 + n2y * ax2 * az2 + n2z * ax2 * ay2;
+            fs *= 0.5 * ax * ay * az / den.sqrt();
+        }
+        let (bx, by, bz) = (fs * ex, fs * ey, fs * ez);
+        fxi[k] += bx;
+        fyi[k] += by;
+        fzi[k] += bz;
+        if PAIR {
+            fxj[k] -= bx;
+            fyj[k] -= by;
+            fzj[k] -= bz;
+        }
     }
     exceed != 0
 }
 
-/// As `bond_block_fast`, for a block with broken or breaking bonds: `live` has bit l set for an
-/// intact bond in lane l. Returns the new bits and the number of bonds broken now.
+/// Dispatches `bond_row_kernel` on the mask (a runtime property of the row).
 #[allow(clippy::too_many_arguments)]
-#[inline(never)]
-fn bond_block_masked(
+#[inline(always)]
+fn bond_row<const CORR: bool, const PAIR: bool>(
     o: &OffsetConst,
-    ui: [&[Real]; 3],
-    uj: [&[Real]; 3],
-    gi: [&[Real]; 3],
-    gj: [&[Real]; 3],
-    out: &mut [[Real; LANES]; 3],
-    len: usize,
-    live: u64,
-    s0t: Real,
-    s0c: Real,
-) -> (u64, u32) {
-    let mut new_word = 0u64;
-    let mut nb = 0u32;
-    let half = 0.5 as Real;
-    for l in 0..len {
-        if (live >> l) & 1 == 0 {
-            out[0][l] = 0.0;
-            out[1][l] = 0.0;
-            out[2][l] = 0.0;
-            continue;
-        }
-        let hx = uj[0][l] - ui[0][l];
-        let hy = uj[1][l] - ui[1][l];
-        let hz = uj[2][l] - ui[2][l];
-        let ex = o.xi[0] + hx;
-        let ey = o.xi[1] + hy;
-        let ez = o.xi[2] + hz;
-        let y = (ex * ex + ey * ey + ez * ez).sqrt();
-        let num = hx * (o.xi[0] + ex) + hy * (o.xi[1] + ey) + hz * (o.xi[2] + ez);
-        let s = num * o.inv_len / (y + o.len);
-        if s > s0t || s < s0c || !s.is_finite() {
-            nb += 1;
-            out[0][l] = 0.0;
-            out[1][l] = 0.0;
-            out[2][l] = 0.0;
-            continue;
-        }
-        new_word |= 1u64 << l;
-        let (ax, ay, az) = (
-            gi[0][l] + gj[0][l],
-            gi[1][l] + gj[1][l],
-            gi[2][l] + gj[2][l],
-        );
-        let g = half / (o.n2[0] / (ax * ax) + o.n2[1] / (ay * ay) + o.n2[2] / (az * az)).sqrt();
-        let fs = o.coef * g * s / y;
-        out[0][l] = fs * ex;
-        out[1][l] = fs * ey;
-        out[2][l] = fs * ez;
+    u: &[&[Real]; 6],
+    g: &[&[Real]; 6],
+    mask: Option<&[Real]>,
+    fi: [&mut [Real]; 3],
+    fj: [&mut [Real]; 3],
+    lim: &Limits,
+) -> bool {
+    let [fxi, fyi, fzi] = fi;
+    let [fxj, fyj, fzj] = fj;
+    match mask {
+        Some(m) => bond_row_kernel::<CORR, true, PAIR>(
+            o, lim, u[0], u[1], u[2], u[3], u[4], u[5], g[0], g[1], g[2], g[3], g[4], g[5], m, fxi,
+            fyi, fzi, fxj, fyj, fzj,
+        ),
+        None => bond_row_kernel::<CORR, false, PAIR>(
+            o,
+            lim,
+            u[0],
+            u[1],
+            u[2],
+            u[3],
+            u[4],
+            u[5],
+            g[0],
+            g[1],
+            g[2],
+            g[3],
+            g[4],
+            g[5],
+            &[],
+            fxi,
+            fyi,
+            fzi,
+            fxj,
+            fyj,
+            fzj,
+        ),
     }
-    (new_word, nb)
 }

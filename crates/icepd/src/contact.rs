@@ -244,6 +244,8 @@ pub struct IceContact {
     grid: CellGrid,
     built_at: [Vec<Real>; 3],
     pub rebuilds: u64,
+    /// Pairs in contact at the last evaluation.
+    pub pairs: usize,
 }
 
 impl IceContact {
@@ -252,6 +254,7 @@ impl IceContact {
             grid: CellGrid::default(),
             built_at: [vec![Real::NAN; n], vec![Real::NAN; n], vec![Real::NAN; n]],
             rebuilds: 0,
+            pairs: 0,
         }
     }
 
@@ -267,7 +270,8 @@ impl IceContact {
             let dxp = pos[0][i] - self.built_at[0][i];
             let dyp = pos[1][i] - self.built_at[1][i];
             let dzp = pos[2][i] - self.built_at[2][i];
-            !(dxp * dxp + dyp * dyp + dzp * dzp <= half2)
+            // NaN (never built) counts as moved.
+            (dxp * dxp + dyp * dyp + dzp * dzp > half2) || dxp.is_nan()
         });
         if moved {
             self.grid = CellGrid::build(
@@ -285,18 +289,29 @@ impl IceContact {
         let vj = body.lattice.volume();
         let grid = &self.grid;
         let range2 = (range * range) as Real;
+        // A pair within contact range that is not held by an intact bond either had its bond
+        // broken (both ends damaged) or was never bonded: then the two moved apart from their
+        // reference distance > δ to < 2 r_sh, so one of them moved by ≥ (δ − 2 r_sh)/2. Only
+        // such candidates need a search.
+        let umin = (0.5 * (body.pmb.horizon - range)).max(0.0) as Real;
+        let umin2 = umin * umin;
         let bodyr: &PdBody = body;
-        // Forces are computed per particle from all its partners (each pair seen from both
-        // ends), so no two tasks write the same particle and the order is fixed.
-        let forces: Vec<(u32, [Real; 3])> = (0..n)
+        let cand = |i: usize| {
+            bodyr.damaged[i] != 0 || {
+                let u = &bodyr.u;
+                u[0][i] * u[0][i] + u[1][i] * u[1][i] + u[2][i] * u[2][i] >= umin2
+            }
+        };
+        // Pair forces, each pair once (from its lower-index candidate end), in index order.
+        let pairs: Vec<(u32, u32, [Real; 3])> = (0..n)
             .into_par_iter()
-            .with_min_len(1024)
+            .with_min_len(2048)
+            .filter(|&i| cand(i))
             .flat_map_iter(|i| {
                 let p = [pos[0][i] as f64, pos[1][i] as f64, pos[2][i] as f64];
-                let mut f = [0.0f64; 3];
-                let mut any = false;
+                let mut out = Vec::new();
                 grid.for_neighbours(p, |j| {
-                    if j == i {
+                    if j == i || (j < i && cand(j)) {
                         return;
                     }
                     let d = [
@@ -312,18 +327,17 @@ impl IceContact {
                         return;
                     }
                     let r = (r2 as f64).sqrt();
-                    let s = c_sh * (1.0 - r / range) / r * vj;
-                    for k in 0..3 {
-                        f[k] += d[k] as f64 * s;
-                    }
-                    any = true;
+                    let s = (c_sh * (1.0 - r / range) / r * vj) as Real;
+                    out.push((i as u32, j as u32, [d[0] * s, d[1] * s, d[2] * s]));
                 });
-                any.then_some((i as u32, [f[0] as Real, f[1] as Real, f[2] as Real]))
+                out
             })
             .collect();
-        for (i, f) in forces {
+        self.pairs = pairs.len();
+        for (i, j, f) in pairs {
             for k in 0..3 {
                 body.force[k][i as usize] += f[k];
+                body.force[k][j as usize] -= f[k];
             }
         }
     }

@@ -210,14 +210,19 @@ mod tests {
 
     #[test]
     fn partial_volume_weights_sum_close_to_sphere() {
-        // With linear partial volumes the summed neighbour volume approaches the sphere volume.
+        // With linear partial volumes the summed neighbourhood volume (self cell included)
+        // approaches the sphere's 4πδ³/3: for m = 3.015 it is 3.1% above, against 7.1% for
+        // whole cells (123 cells).
         let m = 3.015;
         let s = Stencil::new(1.0, m, PartialVolume::Linear);
         let sum: f64 = 2.0 * s.half.iter().map(|o| o.weight).sum::<f64>() + 1.0;
         let sphere = 4.0 / 3.0 * std::f64::consts::PI * m * m * m;
         assert!(
-            (sum / sphere - 1.0).abs() < 0.02,
+            (sum / sphere - 1.0).abs() < 0.035,
             "sum {sum} sphere {sphere}"
         );
+        let off = Stencil::new(1.0, m, PartialVolume::Off);
+        let sum_off = off.full_len() as f64 + 1.0;
+        assert!((sum_off / sphere - 1.0).abs() > (sum / sphere - 1.0).abs());
     }
 }

@@ -1,3 +1,5 @@
+#![allow(clippy::needless_range_loop)] // index loops over parallel structure-of-arrays fields
+#![allow(clippy::unnecessary_cast)] // `Real` is f32 or f64 (feature `f64`): casts are needed in one build
 //! icepd: bond-based peridynamics (PMB) for ice loads on ships and structures in level ice.
 //!
 //! The library knows nothing of the command line; `icepd-cli` is a thin layer over it.
@@ -6,6 +8,7 @@
 //! stable time step, dynamic relaxation) · `forces` (gravity, buoyancy) · `contact` (short-range
 //! forces, cell lists) · `bodies` (rigid structures) · `scenario` (TOML input) · `output` (CSV,
 //! VTU/PVD, PNG) · `analysis` (loads, periods, fragments) · `empirical` (Lindqvist).
+pub mod analysis;
 pub mod bodies;
 pub mod bonds;
 pub mod contact;
@@ -15,7 +18,6 @@ pub mod integrator;
 pub mod lattice;
 pub mod material;
 pub mod output;
-pub mod specimen;
-pub mod analysis;
 pub mod scenario;
 pub mod sim;
+pub mod specimen;

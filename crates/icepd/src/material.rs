@@ -156,7 +156,8 @@ mod tests {
             })
         });
         assert!((g3 / g0 - 1.0).abs() < 1e-3, "3D {g3}");
-        // 2D: G·h = ∫_0^δ dz ∫_z^δ dξ ∫ ½ c s0² ξ · h ξ dθ over θ ∈ (−acos, acos).
+        // 2D plate of thickness h, crack of unit length (area h): the energy is
+        // ∫ h dz ∫ h ξ dξ dθ ½ c s0² ξ, so G = h ∫_0^δ dz ∫_z^δ dξ ½ c s0² ξ² · 2 acos(z/ξ).
         let h = 0.01;
         let c2 = micro_modulus(Dim::Two, kappa, delta, h, 0.0);
         let s2 = critical_stretch(Dim::Two, g0, kappa, delta);
@@ -164,7 +165,7 @@ mod tests {
             quad(400, z, delta, |r| {
                 0.5 * c2 * s2 * s2 * r * h * r * 2.0 * (z / r).acos()
             })
-        }) / h;
+        });
         assert!((g2 / g0 - 1.0).abs() < 1e-3, "2D {g2}");
         // 1D: G·A = ∫_0^δ dz ∫_z^δ ½ c s0² ξ A² dξ.
         let a = 1e-4;

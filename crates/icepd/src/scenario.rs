@@ -267,28 +267,46 @@ impl Scenario {
         pos("ice.width_m", i.width_m)?;
         pos("ice.thickness_m", i.thickness_m)?;
         if i.layers < 2 || i.layers > 64 {
-            return Err(bad("ice.layers", i.layers, "particles through the thickness must be in 2..=64"));
+            return Err(bad(
+                "ice.layers",
+                i.layers,
+                "particles through the thickness must be in 2..=64",
+            ));
         }
         pos("ice.youngs_modulus_pa", i.youngs_modulus_pa)?;
         pos("ice.density_kg_m3", i.density_kg_m3)?;
         pos("ice.critical_stretch_tension", i.critical_stretch_tension)?;
-        pos("ice.critical_stretch_compression", i.critical_stretch_compression)?;
+        pos(
+            "ice.critical_stretch_compression",
+            i.critical_stretch_compression,
+        )?;
         if !(i.horizon_ratio >= 1.0 && i.horizon_ratio <= 6.0) {
-            return Err(bad("ice.horizon_ratio", i.horizon_ratio, "the horizon must be at least dx: allowed 1 ≤ m ≤ 6"));
+            return Err(bad(
+                "ice.horizon_ratio",
+                i.horizon_ratio,
+                "the horizon must be at least dx: allowed 1 ≤ m ≤ 6",
+            ));
         }
         let [nx, ny, _] = self.lattice_dims();
         if nx < 8 || ny < 8 {
             return Err(bad(
                 "ice.length_m / ice.width_m",
                 format!("{} × {}", i.length_m, i.width_m),
-                format!("at least 8 particles along each side (dx = {} m)", self.dx()),
+                format!(
+                    "at least 8 particles along each side (dx = {} m)",
+                    self.dx()
+                ),
             ));
         }
         if nx * ny * i.layers > 50_000_000 {
             return Err(bad("ice", nx * ny * i.layers, "at most 5·10⁷ particles"));
         }
         if 2 * i.boundary_layers >= nx.min(ny) {
-            return Err(bad("ice.boundary_layers", i.boundary_layers, format!("must be < {} (half the sheet)", nx.min(ny) / 2)));
+            return Err(bad(
+                "ice.boundary_layers",
+                i.boundary_layers,
+                format!("must be < {} (half the sheet)", nx.min(ny) / 2),
+            ));
         }
         let w = &self.water;
         pos("water.density", w.density)?;
@@ -299,7 +317,14 @@ impl Scenario {
             return Err(bad("water.damping_per_s", w.damping_per_s, "must be ≥ 0"));
         }
         if w.density <= i.density_kg_m3 {
-            return Err(bad("water.density", w.density, format!("must exceed the ice density {} for the sheet to float", i.density_kg_m3)));
+            return Err(bad(
+                "water.density",
+                w.density,
+                format!(
+                    "must exceed the ice density {} for the sheet to float",
+                    i.density_kg_m3
+                ),
+            ));
         }
         self.structure
             .shape
@@ -307,30 +332,60 @@ impl Scenario {
             .map_err(|e| bad(&format!("structure.shape.{}", e.key), e.value, e.allowed))?;
         match (self.structure.speed_kn, self.structure.speed_m_per_s) {
             (Some(_), Some(_)) => {
-                return Err(bad("structure.speed_kn", "and speed_m_per_s", "give one speed, not both"))
+                return Err(bad(
+                    "structure.speed_kn",
+                    "and speed_m_per_s",
+                    "give one speed, not both",
+                ))
             }
-            (None, None) => return Err(bad("structure.speed_kn", "missing", "give speed_kn or speed_m_per_s")),
+            (None, None) => {
+                return Err(bad(
+                    "structure.speed_kn",
+                    "missing",
+                    "give speed_kn or speed_m_per_s",
+                ))
+            }
             _ => {}
         }
         let v = self.speed_m_per_s();
         if !(v.is_finite() && v > 0.0 && v < 50.0) {
-            return Err(bad("structure.speed", v, "speed must be in (0, 50) m/s (0 < speed_kn < 97)"));
+            return Err(bad(
+                "structure.speed",
+                v,
+                "speed must be in (0, 50) m/s (0 < speed_kn < 97)",
+            ));
         }
         if !(self.structure.start_gap_m.is_finite() && self.structure.start_gap_m >= 0.0) {
-            return Err(bad("structure.start_gap_m", self.structure.start_gap_m, "must be ≥ 0"));
+            return Err(bad(
+                "structure.start_gap_m",
+                self.structure.start_gap_m,
+                "must be ≥ 0",
+            ));
         }
         if let Some(s) = self.structure.particle_spacing_m {
             if !(s.is_finite() && s > 0.0 && s <= self.dx()) {
-                return Err(bad("structure.particle_spacing_m", s, format!("must be in (0, dx = {}]", self.dx())));
+                return Err(bad(
+                    "structure.particle_spacing_m",
+                    s,
+                    format!("must be in (0, dx = {}]", self.dx()),
+                ));
             }
         }
         let c = &self.contact;
         pos("contact.stiffness_factor", c.stiffness_factor)?;
         if !(c.radius_factor > 0.0 && c.radius_factor <= 1.5) {
-            return Err(bad("contact.radius_factor", c.radius_factor, "r_sh/dx must be in (0, 1.5]"));
+            return Err(bad(
+                "contact.radius_factor",
+                c.radius_factor,
+                "r_sh/dx must be in (0, 1.5]",
+            ));
         }
         if !(c.skin_factor >= 0.0 && c.skin_factor <= 2.0) {
-            return Err(bad("contact.skin_factor", c.skin_factor, "must be in [0, 2]"));
+            return Err(bad(
+                "contact.skin_factor",
+                c.skin_factor,
+                "must be in [0, 2]",
+            ));
         }
         let r = &self.run;
         pos("run.duration_s", r.duration_s)?;
@@ -347,10 +402,18 @@ impl Scenario {
             return Err(bad("run.log_every", 0, "must be ≥ 1 step"));
         }
         if !(r.snapshot_interval_s.is_finite() && r.snapshot_interval_s >= 0.0) {
-            return Err(bad("run.snapshot_interval_s", r.snapshot_interval_s, "must be ≥ 0 (0 = none)"));
+            return Err(bad(
+                "run.snapshot_interval_s",
+                r.snapshot_interval_s,
+                "must be ≥ 0 (0 = none)",
+            ));
         }
         if !(r.mean_window_start_s.is_finite() && r.mean_window_start_s >= 0.0) {
-            return Err(bad("run.mean_window_start_s", r.mean_window_start_s, "must be ≥ 0"));
+            return Err(bad(
+                "run.mean_window_start_s",
+                r.mean_window_start_s,
+                "must be ≥ 0",
+            ));
         }
         let s = &self.ship;
         for (k, v) in [

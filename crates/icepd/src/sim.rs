@@ -34,6 +34,18 @@ pub struct Simulation {
     pub time: f64,
     /// Ice load on the structure from the last step (N), world axes.
     pub load: [f64; 3],
+    /// Wall time spent in each part of the step (s), accumulated.
+    pub timings: StepTimings,
+}
+
+/// Accumulated wall time of the parts of a step (s).
+#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+pub struct StepTimings {
+    pub integrate_s: f64,
+    pub bonds_s: f64,
+    pub body_forces_s: f64,
+    pub structure_contact_s: f64,
+    pub ice_contact_s: f64,
 }
 
 /// What `Simulation::resolve` reports before running (used by `icepd check`).
@@ -68,7 +80,9 @@ pub enum SimError {
 
 impl Simulation {
     pub fn new(scenario: &Scenario) -> Result<Self, SimError> {
-        scenario.validate().map_err(|e| SimError::Input(e.to_string()))?;
+        scenario
+            .validate()
+            .map_err(|e| SimError::Input(e.to_string()))?;
         let s = scenario;
         let dx = s.dx();
         let [nx, ny, nz] = s.lattice_dims();
@@ -82,7 +96,12 @@ impl Simulation {
             s0_compression: s.ice.critical_stretch_compression,
             horizon: s.ice.horizon_ratio * dx,
         };
-        let ice = PdBody::new(lattice.clone(), pmb, s.ice.partial_volume, s.ice.surface_correction);
+        let ice = PdBody::new(
+            lattice.clone(),
+            pmb,
+            s.ice.partial_volume,
+            s.ice.surface_correction,
+        );
         let n = lattice.len();
         let mut bc = BoundaryGroups::free(n);
         let b = s.ice.boundary_layers;
@@ -164,6 +183,7 @@ impl Simulation {
             step: 0,
             time: 0.0,
             load: [0.0; 3],
+            timings: StepTimings::default(),
         })
     }
 
@@ -177,7 +197,11 @@ impl Simulation {
             + self.structure_particles.points.len() as u64 * 32;
         Resolved {
             particles: n,
-            lattice: [self.ice.lattice.nx, self.ice.lattice.ny, self.ice.lattice.nz],
+            lattice: [
+                self.ice.lattice.nx,
+                self.ice.lattice.ny,
+                self.ice.lattice.nz,
+            ],
             dx_m: self.ice.lattice.dx,
             horizon_m: self.ice.pmb.horizon,
             bonds,
@@ -195,17 +219,21 @@ impl Simulation {
     /// One velocity-Verlet step of ice and structure; returns the ice load on the structure.
     pub fn step(&mut self) -> [f64; 3] {
         let dt = self.dt;
+        let t0 = Instant::now();
         integrator::kick_drift(&mut self.ice, &self.bc, dt);
         self.time += dt;
         self.step += 1;
+        let t1 = Instant::now();
         self.ice.compute_bond_forces();
+        let t2 = Instant::now();
         for k in 0..3 {
             let (p, x, u) = (&mut self.pos[k], &self.xref[k], &self.ice.u[k]);
-            for i in 0..p.len() {
-                p[i] = x[i] + u[i];
+            for ((p, x), u) in p.iter_mut().zip(x).zip(u) {
+                *p = x + u;
             }
         }
         forces::add_gravity_buoyancy(&mut self.ice, &self.xref[2], &self.scenario.water);
+        let t3 = Instant::now();
         let origin = self.structure.origin_at(self.time);
         self.load = contact::structure_ice(
             &mut self.ice,
@@ -214,11 +242,20 @@ impl Simulation {
             origin,
             &self.scenario.contact,
         );
+        let t4 = Instant::now();
         if self.scenario.contact.ice_ice {
             self.ice_contact
                 .apply(&mut self.ice, &self.pos, &self.scenario.contact);
         }
+        let t5 = Instant::now();
         integrator::kick(&mut self.ice, &self.bc, dt);
+        let t6 = Instant::now();
+        let tm = &mut self.timings;
+        tm.integrate_s += (t1 - t0).as_secs_f64() + (t6 - t5).as_secs_f64();
+        tm.bonds_s += (t2 - t1).as_secs_f64();
+        tm.body_forces_s += (t3 - t2).as_secs_f64();
+        tm.structure_contact_s += (t4 - t3).as_secs_f64();
+        tm.ice_contact_s += (t5 - t4).as_secs_f64();
         self.load
     }
 
@@ -274,6 +311,10 @@ pub struct RunSummary {
     pub ms_per_step: f64,
     pub threads: usize,
     pub speed_m_per_s: f64,
+    /// Cell-list rebuilds of the ice–ice contact search.
+    pub contact_rebuilds: u64,
+    /// Wall time per part of the step (s).
+    pub timings: StepTimings,
 }
 
 /// Progress report to the caller.
@@ -298,7 +339,8 @@ pub fn run(
     let mut sim = Simulation::new(scenario)?;
     let res = sim.resolved();
     std::fs::create_dir_all(dir)?;
-    let resolved_toml = toml::to_string(&sim.scenario).map_err(|e| SimError::Input(e.to_string()))?;
+    let resolved_toml =
+        toml::to_string(&sim.scenario).map_err(|e| SimError::Input(e.to_string()))?;
     output::write_atomic(dir.join("scenario.resolved.toml"), resolved_toml.as_bytes())?;
     let mut csv = CsvWriter::create(
         dir.join("ice_load.csv"),
@@ -327,7 +369,11 @@ pub fn run(
     )?;
     let run = sim.scenario.run.clone();
     let vtk_dir = dir.join("vtk");
-    let mut pvd_ice = if run.vtk { Some(PvdWriter::create(&vtk_dir, "ice")?) } else { None };
+    let mut pvd_ice = if run.vtk {
+        Some(PvdWriter::create(&vtk_dir, "ice")?)
+    } else {
+        None
+    };
     let mut pvd_str = if run.vtk {
         Some(PvdWriter::create(&vtk_dir, "structure")?)
     } else {
@@ -375,7 +421,11 @@ pub fn run(
         }
         acc_n += 1;
         if sim.step % run.load_every as u64 == 0 || sim.step == steps {
-            let m = [acc[0] / acc_n as f64, acc[1] / acc_n as f64, acc[2] / acc_n as f64];
+            let m = [
+                acc[0] / acc_n as f64,
+                acc[1] / acc_n as f64,
+                acc[2] / acc_n as f64,
+            ];
             csv.write_row(&[
                 sim.time,
                 m[0],
@@ -445,6 +495,8 @@ pub fn run(
         ms_per_step: 1e3 * t0.elapsed().as_secs_f64() / sim.step.max(1) as f64,
         threads: rayon::current_num_threads(),
         speed_m_per_s: sim.structure.velocity.x,
+        contact_rebuilds: sim.ice_contact.rebuilds,
+        timings: sim.timings,
     };
     plot_loads(dir, &ts, &fx, &fy, &fz)?;
     let json = serde_json::to_string_pretty(&summary).expect("summary serialises");
@@ -506,14 +558,32 @@ fn snapshot(
         bins[4] as f64,
     ])?;
     let pos: Vec<[f32; 3]> = (0..n)
-        .map(|i| [sim.pos[0][i] as f32, sim.pos[1][i] as f32, sim.pos[2][i] as f32])
+        .map(|i| {
+            [
+                sim.pos[0][i] as f32,
+                sim.pos[1][i] as f32,
+                sim.pos[2][i] as f32,
+            ]
+        })
         .collect();
     if let Some(p) = pvd_ice {
         let disp: Vec<[f32; 3]> = (0..n)
-            .map(|i| [sim.ice.u[0][i] as f32, sim.ice.u[1][i] as f32, sim.ice.u[2][i] as f32])
+            .map(|i| {
+                [
+                    sim.ice.u[0][i] as f32,
+                    sim.ice.u[1][i] as f32,
+                    sim.ice.u[2][i] as f32,
+                ]
+            })
             .collect();
         let vel: Vec<[f32; 3]> = (0..n)
-            .map(|i| [sim.ice.v[0][i] as f32, sim.ice.v[1][i] as f32, sim.ice.v[2][i] as f32])
+            .map(|i| {
+                [
+                    sim.ice.v[0][i] as f32,
+                    sim.ice.v[1][i] as f32,
+                    sim.ice.v[2][i] as f32,
+                ]
+            })
             .collect();
         let frame = VtuFrame::new(&pos)
             .with_scalar("damage", &damage[..])
@@ -540,10 +610,17 @@ fn snapshot(
         let ys: Vec<f32> = pos.iter().map(|p| p[1]).collect();
         let zs: Vec<f32> = pos.iter().map(|p| p[2]).collect();
         // Draw particles in order of height (top view) so the top surface is seen.
-        let outline_top = structure_outline(&spts, |p| (p[0], p[1]), |p| p[2].abs() < 0.75 * sim.ice.lattice.dx as f32);
+        let outline_top = structure_outline(
+            &spts,
+            |p| (p[0], p[1]),
+            |p| p[2].abs() < 0.75 * sim.ice.lattice.dx as f32,
+        );
         let ext = sim.ice.lattice.extent();
         let org = sim.ice.lattice.origin;
-        let xr = ((org[0] - 0.05 * ext[0]).min(o.x - 2.0) as f32, (org[0] + 1.05 * ext[0]) as f32);
+        let xr = (
+            (org[0] - 0.05 * ext[0]).min(o.x - 2.0) as f32,
+            (org[0] + 1.05 * ext[0]) as f32,
+        );
         let top = output::FieldImage {
             title: format!("Damage, top view, t = {:.2} s", sim.time),
             xs: &xs,
@@ -554,20 +631,35 @@ fn snapshot(
             x_label: "x (m)".into(),
             y_label: "y (m)".into(),
             x_range: Some(xr),
-            y_range: Some(((org[1] - 0.05 * ext[1]) as f32, (org[1] + 1.05 * ext[1]) as f32)),
+            y_range: Some((
+                (org[1] - 0.05 * ext[1]) as f32,
+                (org[1] + 1.05 * ext[1]) as f32,
+            )),
             overlay: outline_top,
             ..Default::default()
         };
         let tag = format!("{:08.3}", sim.time);
-        output::scatter_field_png(dir.join("images").join(format!("damage_top_t{tag}.png")), &top)?;
+        output::scatter_field_png(
+            dir.join("images").join(format!("damage_top_t{tag}.png")),
+            &top,
+        )?;
         // Side view: the half of the sheet y < track, seen from −y.
-        let keep: Vec<usize> = (0..n).filter(|&i| ys[i] as f64 <= sim.structure.position.y).collect();
+        let keep: Vec<usize> = (0..n)
+            .filter(|&i| ys[i] as f64 <= sim.structure.position.y)
+            .collect();
         let sx: Vec<f32> = keep.iter().map(|&i| xs[i]).collect();
         let sz: Vec<f32> = keep.iter().map(|&i| zs[i]).collect();
         let sd: Vec<f32> = keep.iter().map(|&i| damage[i]).collect();
-        let outline_side = structure_outline(&spts, |p| (p[0], p[2]), |p| (p[1] - o.y as f32).abs() < 0.75 * sim.ice.lattice.dx as f32);
+        let outline_side = structure_outline(
+            &spts,
+            |p| (p[0], p[2]),
+            |p| (p[1] - o.y as f32).abs() < 0.75 * sim.ice.lattice.dx as f32,
+        );
         let side = output::FieldImage {
-            title: format!("Damage, side view (centreline section and beyond), t = {:.2} s", sim.time),
+            title: format!(
+                "Damage, side view (centreline section and beyond), t = {:.2} s",
+                sim.time
+            ),
             xs: &sx,
             ys: &sz,
             values: &sd,
@@ -580,7 +672,10 @@ fn snapshot(
             overlay: outline_side,
             ..Default::default()
         };
-        output::scatter_field_png(dir.join("images").join(format!("damage_side_t{tag}.png")), &side)?;
+        output::scatter_field_png(
+            dir.join("images").join(format!("damage_side_t{tag}.png")),
+            &side,
+        )?;
     }
     Ok(sizes.len())
 }
@@ -596,9 +691,9 @@ fn structure_outline(
     if sel.len() < 2 {
         return vec![];
     }
-    let (a0, a1) = sel
-        .iter()
-        .fold((f32::MAX, f32::MIN), |(lo, hi), p| (lo.min(p.0), hi.max(p.0)));
+    let (a0, a1) = sel.iter().fold((f32::MAX, f32::MIN), |(lo, hi), p| {
+        (lo.min(p.0), hi.max(p.0))
+    });
     let bins = 60usize;
     let w = ((a1 - a0) / bins as f32).max(1e-6);
     let mut lo = vec![f32::MAX; bins + 1];

@@ -313,7 +313,7 @@ pub fn run(cfg: &SpecimenConfig, mut progress: impl FnMut(&Progress)) -> Specime
             strain_at_peak = strain;
         }
         let failed = body.bonds_broken() > 0 && force < 0.5 * peak;
-        if step % cfg.record_every as u64 == 0 || failed {
+        if step.is_multiple_of(cfg.record_every as u64) || failed {
             let mean =
                 |p: &[usize]| p.iter().map(|&i| body.u[0][i] as f64).sum::<f64>() / p.len() as f64;
             let mid_strain = sign * (mean(&p3) - mean(&p1)) / ext_len;
@@ -326,7 +326,7 @@ pub fn run(cfg: &SpecimenConfig, mut progress: impl FnMut(&Progress)) -> Specime
                 mid_strain,
                 broken_bonds: body.bonds_broken(),
             });
-            if step % (cfg.record_every as u64 * 50) == 0 {
+            if step.is_multiple_of(cfg.record_every as u64 * 50) {
                 progress(&Progress {
                     step,
                     time_s: t,
@@ -421,9 +421,9 @@ impl SpecimenResult {
                 p.broken_bonds
             ));
         }
-        crate::output::write_atomic(&dir.join("force_displacement.csv"), s.as_bytes())?;
+        crate::output::write_atomic(dir.join("force_displacement.csv"), s.as_bytes())?;
         let json = serde_json::to_string_pretty(&self.summary).expect("summary serialises");
-        crate::output::write_atomic(&dir.join("summary.json"), json.as_bytes())
+        crate::output::write_atomic(dir.join("summary.json"), json.as_bytes())
     }
 }
 
