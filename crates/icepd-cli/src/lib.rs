@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
+pub mod cmd_bench;
 pub mod cmd_lindqvist;
 pub mod cmd_run;
 pub mod convergence;
@@ -35,6 +36,8 @@ pub enum Command {
     Specimen(SpecimenArgs),
     /// Convergence study of the specimen over lattice spacings and horizon ratios (Tables 1–3).
     Convergence(convergence::ConvergenceArgs),
+    /// Time the hot paths (bond kernel on the paper's plate, a full ship step).
+    Bench(cmd_bench::BenchArgs),
     /// Lindqvist's empirical level-ice resistance (Eqs. 12–16), defaults from the paper's Table 4.
     Lindqvist(cmd_lindqvist::LindqvistArgs),
 }
@@ -199,6 +202,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Specimen(a) => cmd_specimen(&a),
         Command::Convergence(a) => convergence::run(&a),
         Command::Lindqvist(a) => cmd_lindqvist::run(&a),
+        Command::Bench(a) => cmd_bench::run(&a),
     };
     tracing::info!(
         "done in {:.1} s, peak memory {:.1} MB",

@@ -1,0 +1,165 @@
+//! `icepd bench`: times the hot paths on the paper's plate.
+use crate::{input_error, peak_rss_bytes};
+use anyhow::Result;
+use clap::{Args, ValueEnum};
+use icepd::bonds::{PdBody, SurfaceCorrection};
+use icepd::integrator::{self, BoundaryGroups};
+use icepd::lattice::{Lattice, PartialVolume};
+use icepd::material::Pmb;
+use std::time::Instant;
+
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum BenchCase {
+    /// Bond forces, bond breaking and Verlet integration on a bare plate.
+    Plate,
+    /// A full ship step (bonds, contact, buoyancy, outputs every N steps) on the paper's 5.1 case.
+    Ship,
+}
+
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    #[arg(long, value_enum, default_value_t = BenchCase::Plate)]
+    pub case: BenchCase,
+    #[arg(long, default_value_t = 200)]
+    pub nx: usize,
+    #[arg(long, default_value_t = 240)]
+    pub ny: usize,
+    #[arg(long, default_value_t = 4)]
+    pub nz: usize,
+    /// Horizon ratio δ/dx.
+    #[arg(long, default_value_t = 3.015)]
+    pub m: f64,
+    #[arg(long, default_value_t = 200)]
+    pub steps: u64,
+    /// Surface correction (the plate benchmark compares with LAMMPS, which has none).
+    #[arg(long, value_enum, default_value_t = crate::OnOff::Off)]
+    pub surface_correction: crate::OnOff,
+    /// Partial volumes (LAMMPS peri/pmb counts whole cells).
+    #[arg(long, value_enum, default_value_t = crate::OnOff::Off)]
+    pub partial_volume: crate::OnOff,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(a: &BenchArgs) -> Result<()> {
+    if a.nx < 4 || a.ny < 4 || a.nz < 1 || a.nx * a.ny * a.nz > 100_000_000 {
+        return Err(input_error(format!(
+            "--nx {} --ny {} --nz {}: need nx, ny ≥ 4, nz ≥ 1 and at most 10⁸ particles",
+            a.nx, a.ny, a.nz
+        )));
+    }
+    if a.steps == 0 {
+        return Err(input_error("--steps 0: must be ≥ 1"));
+    }
+    let out = match a.case {
+        BenchCase::Plate => plate(a),
+        BenchCase::Ship => ship(a)?,
+    };
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        println!(
+            "{:?}: {} particles, {} directed bonds, {} steps on {} threads: {:.3} ms/step, {:.3e} directed bond evaluations/s, peak memory {:.0} MB",
+            a.case,
+            out["particles"],
+            out["bonds"],
+            out["steps"],
+            out["threads"],
+            out["ms_per_step"].as_f64().unwrap_or(f64::NAN),
+            out["bond_evals_per_s"].as_f64().unwrap_or(f64::NAN),
+            out["peak_rss_bytes"].as_f64().unwrap_or(0.0) / 1e6
+        );
+    }
+    Ok(())
+}
+
+fn plate(a: &BenchArgs) -> serde_json::Value {
+    // The paper's plate: dx = 0.125 m, δ = m·dx, E = 1.8 GPa, ρ = 920, s0 = 0.000625.
+    let dx = 0.125;
+    let lattice = Lattice::new([a.nx, a.ny, a.nz], dx, [0.0; 3]);
+    let mut pmb = Pmb::paper_ice(a.m * dx);
+    pmb.s0_compression = pmb.s0_tension;
+    let pv = match a.partial_volume {
+        crate::OnOff::On => PartialVolume::Linear,
+        crate::OnOff::Off => PartialVolume::Off,
+    };
+    let sc = match a.surface_correction {
+        crate::OnOff::On => SurfaceCorrection::Energy,
+        crate::OnOff::Off => SurfaceCorrection::Off,
+    };
+    let mut body = PdBody::new(lattice, pmb, pv, sc);
+    let bc = BoundaryGroups::free(body.len());
+    // A small smooth velocity field so bonds stretch (no breaking within the run).
+    for i in 0..body.len() {
+        let p = body.lattice.position(i);
+        body.v[2][i] = (1e-3 * (p[0] * 0.3).sin() * (p[1] * 0.2).cos()) as icepd::bonds::Real;
+    }
+    let dt = 0.8 * body.stable_time_step(0.0);
+    let bonds = 2 * body.bond_count_initial();
+    body.compute_bond_forces();
+    let warm = 5.min(a.steps);
+    for _ in 0..warm {
+        integrator::kick_drift(&mut body, &bc, dt);
+        body.compute_bond_forces();
+        integrator::kick(&mut body, &bc, dt);
+    }
+    let t = Instant::now();
+    for _ in 0..a.steps {
+        integrator::kick_drift(&mut body, &bc, dt);
+        body.compute_bond_forces();
+        integrator::kick(&mut body, &bc, dt);
+    }
+    let s = t.elapsed().as_secs_f64();
+    serde_json::json!({
+        "case": "plate",
+        "particles": body.len(),
+        "bonds": bonds,
+        "steps": a.steps,
+        "threads": rayon::current_num_threads(),
+        "ms_per_step": 1e3 * s / a.steps as f64,
+        "bond_evals_per_s": bonds as f64 * a.steps as f64 / s,
+        "ns_per_particle_step": 1e9 * s / (a.steps as f64 * body.len() as f64),
+        "peak_rss_bytes": peak_rss_bytes(),
+        "dt_s": dt,
+    })
+}
+
+fn ship(a: &BenchArgs) -> Result<serde_json::Value> {
+    let (mut s, _) = crate::cmd_run::load(Some(std::path::Path::new(
+        "scenarios/paper-5.1-level-ice.toml",
+    )))
+    .or_else(|_| {
+        let s = icepd::scenario::Scenario::from_toml(include_str!(
+            "../../../scenarios/paper-5.1-level-ice.toml"
+        ))
+        .map_err(|e| input_error(e.to_string()))?;
+        Ok::<_, anyhow::Error>((s, String::new()))
+    })?;
+    s.run.snapshot_interval_s = 0.0;
+    let mut sim = icepd::sim::Simulation::new(&s).map_err(|e| input_error(e.to_string()))?;
+    // Start with the bow already in the ice: move it to 2 m into the sheet.
+    sim.structure.position.x = 2.0;
+    let bonds = 2 * sim.ice.bond_count_initial();
+    let mut csv = Vec::new();
+    let t = Instant::now();
+    for k in 0..a.steps {
+        let f = sim.step();
+        if k % s.run.load_every as u64 == 0 {
+            csv.push(f);
+        }
+    }
+    let secs = t.elapsed().as_secs_f64();
+    Ok(serde_json::json!({
+        "case": "ship",
+        "particles": sim.ice.len(),
+        "bonds": bonds,
+        "steps": a.steps,
+        "threads": rayon::current_num_threads(),
+        "ms_per_step": 1e3 * secs / a.steps as f64,
+        "bond_evals_per_s": bonds as f64 * a.steps as f64 / secs,
+        "timings": sim.timings,
+        "peak_rss_bytes": peak_rss_bytes(),
+        "dt_s": sim.dt,
+    }))
+}
