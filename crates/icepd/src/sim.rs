@@ -138,32 +138,31 @@ impl Simulation {
         // Each surface particle stands for a patch spacing² of a shell one dx thick, so the
         // contact stiffness of the hull does not depend on the chosen spacing.
         let structure_particles = StructureParticles::new(points, spacing * spacing * dx, range);
-        // Place the structure so that it clears the ice box by start_gap + contact range.
+        // Place the structure so that its particles clear the ice box by start_gap + contact
+        // range: the foremost structure particle within the box's y–z extent (grown by the
+        // margin) sits that far behind the ice edge x = 0.
         let ext = lattice.extent();
         let box_min = DVec3::new(origin[0], origin[1], origin[2]);
         let box_max = box_min + DVec3::new(ext[0], ext[1], ext[2]);
         let margin = s.structure.start_gap_m + range;
         let y0 = s.structure.track_offset_m;
-        let clear = |x0: f64| {
-            RigidBody::new(shape.clone(), DVec3::new(x0, y0, 0.0), DVec3::ZERO)
-                .starts_clear_of(box_min, box_max, margin)
-        };
-        let (bb_lo, bb_hi) = shape.bounding_box();
-        let mut lo = origin[0] - (bb_hi.x - bb_lo.x) - margin - 1.0; // surely clear
-        let mut hi = origin[0] - bb_lo.x + ext[0]; // surely overlapping or past
-        if !clear(lo) {
+        let front = structure_particles
+            .points
+            .iter()
+            .filter(|q| {
+                q.y + y0 >= box_min.y - margin
+                    && q.y + y0 <= box_max.y + margin
+                    && q.z >= box_min.z - margin
+                    && q.z <= box_max.z + margin
+            })
+            .map(|q| q.x)
+            .fold(f64::NEG_INFINITY, f64::max);
+        if !front.is_finite() {
             return Err(SimError::Input(
-                "structure: cannot be placed clear of the ice".into(),
+                "structure: no part of it is at the height and across the width of the ice sheet, so it would never touch the ice".into(),
             ));
         }
-        for _ in 0..60 {
-            let mid = 0.5 * (lo + hi);
-            if clear(mid) {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
+        let lo = box_min.x - margin - front;
         let structure = RigidBody::new(shape, DVec3::new(lo, y0, 0.0), DVec3::new(speed, 0.0, 0.0));
         let stiff = contact::contact_stiffness(ice.micro_modulus, dx, &s.contact);
         let stable_dt = ice.stable_time_step(stiff);

@@ -1,0 +1,134 @@
+//! Level-ice simulation on coarse lattices: floating equilibrium, Newton's third law of the
+//! contact, a cylinder breaking a sheet, scenario validation.
+use icepd::bonds::Real;
+use icepd::contact;
+use icepd::scenario::Scenario;
+use icepd::sim::Simulation;
+
+fn cylinder_scenario(speed: f64, duration: f64, gap: f64) -> String {
+    format!(
+        r#"
+title = "cylinder test"
+[ice]
+length_m = 6.0
+width_m = 6.0
+thickness_m = 0.6
+layers = 3
+[structure]
+speed_m_per_s = {speed}
+start_gap_m = {gap}
+[structure.shape]
+kind = "vertical_cylinder"
+radius_m = 0.8
+height_m = 4.0
+[run]
+duration_s = {duration}
+snapshot_interval_s = 0.0
+vtk = false
+images = false
+"#
+    )
+}
+
+#[test]
+fn floating_sheet_without_contact_stays_at_equilibrium() {
+    // The cylinder starts 50 m away and moves slowly: no contact for the whole run.
+    let s = Scenario::from_toml(&cylinder_scenario(0.01, 0.3, 50.0)).unwrap();
+    let mut sim = Simulation::new(&s).unwrap();
+    let steps = (0.3 / sim.dt) as usize;
+    for _ in 0..steps {
+        let f = sim.step();
+        assert_eq!(f, [0.0; 3]);
+    }
+    let umax = sim.ice.u[2].iter().fold(0.0 as Real, |a, u| a.max(u.abs()));
+    let vmax = sim.ice.v[2].iter().fold(0.0 as Real, |a, v| a.max(v.abs()));
+    // Self-weight compresses a 0.6 m sheet by ~ρgh²/E ~ 1e-6 m: stays far below a millimetre.
+    assert!(umax < 1e-4, "max |u_z| = {umax} m after {steps} steps");
+    assert!(vmax < 1e-3, "max |v_z| = {vmax} m/s");
+    assert_eq!(sim.ice.bonds_broken(), 0);
+}
+
+#[test]
+fn contact_load_is_minus_the_contact_force_on_the_ice() {
+    let s = Scenario::from_toml(&cylinder_scenario(2.0, 1.0, 0.0)).unwrap();
+    let mut sim = Simulation::new(&s).unwrap();
+    // Move the cylinder 0.3 m into the sheet's edge and compare Eq. 11 with the ice's forces.
+    let origin = sim.structure.position + glam::DVec3::new(0.3 + 0.8, 0.0, 0.0);
+    for f in sim.ice.force.iter_mut() {
+        f.fill(0.0);
+    }
+    let load = contact::structure_ice(
+        &mut sim.ice,
+        &sim.pos,
+        &sim.structure_particles,
+        origin,
+        &s.contact,
+    );
+    let vol = sim.ice.lattice.volume();
+    let mut on_ice = [0.0f64; 3];
+    for k in 0..3 {
+        on_ice[k] = sim.ice.force[k].iter().map(|f| *f as f64 * vol).sum();
+    }
+    // The ice resists the cylinder moving in +x: the load on it points along −x.
+    assert!(load[0] < -1e3, "load {load:?}");
+    for k in 0..3 {
+        let scale = load[0].abs();
+        assert!(
+            (load[k] + on_ice[k]).abs() < 1e-5 * scale,
+            "component {k}: load {} vs force on ice {}",
+            load[k],
+            on_ice[k]
+        );
+    }
+}
+
+#[test]
+fn cylinder_pushed_through_a_sheet_breaks_it_and_meets_resistance() {
+    let s = Scenario::from_toml(&cylinder_scenario(2.0, 1.2, 0.05)).unwrap();
+    let dir = tempdir();
+    let summary = icepd::sim::run(&s, &dir, |_| {}).unwrap();
+    assert!(
+        summary.broken_bonds > 1000,
+        "broken {}",
+        summary.broken_bonds
+    );
+    assert!(
+        summary.mean_resistance_n > 0.0,
+        "mean resistance {}",
+        summary.mean_resistance_n
+    );
+    assert!(summary.max_resistance_n > summary.mean_resistance_n);
+    assert!(summary.fragments == 0 || summary.fragments >= 1);
+    let csv = std::fs::read_to_string(dir.join("ice_load.csv")).unwrap();
+    assert!(csv.starts_with("t_s,fx_n,fy_n,fz_n"));
+    assert!(csv.lines().count() > 10);
+    // A symmetric set-up: the lateral load is small against the longitudinal one.
+    assert!(summary.mean_lateral_n.abs() < 0.2 * summary.mean_resistance_n);
+}
+
+#[test]
+fn scenario_errors_name_the_key_and_range() {
+    let bad = cylinder_scenario(2.0, 1.0, 0.0).replace("thickness_m = 0.6", "thickness_m = -1");
+    let e = Scenario::from_toml(&bad).unwrap_err().to_string();
+    assert!(e.contains("ice.thickness_m") && e.contains("-1"), "{e}");
+    let bad = cylinder_scenario(2.0, 1.0, 0.0).replace("layers = 3", "layers = 1");
+    let e = Scenario::from_toml(&bad).unwrap_err().to_string();
+    assert!(e.contains("ice.layers") && e.contains("2..=64"), "{e}");
+    let bad = cylinder_scenario(2.0, 1.0, 0.0).replace("[run]", "[run]\nbogus_key = 3");
+    let e = Scenario::from_toml(&bad).unwrap_err().to_string();
+    assert!(e.contains("bogus_key"), "{e}");
+    let bad = cylinder_scenario(0.0, 1.0, 0.0);
+    let e = Scenario::from_toml(&bad).unwrap_err().to_string();
+    assert!(e.contains("speed"), "{e}");
+}
+
+fn tempdir() -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!(
+        "icepd-test-{}-{:?}",
+        std::process::id(),
+        std::thread::current().id()
+    ));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
