@@ -227,6 +227,26 @@ impl PdBody {
         }
     }
 
+    /// Calls `f(oi, j, intact)` for each positive-offset bond (i, oi) whose far end j is in the box.
+    #[inline]
+    pub fn for_each_half_bond_of(&self, i: usize, mut f: impl FnMut(usize, usize, bool)) {
+        let l = &self.lattice;
+        let [ix, iy, iz] = l.coords(i);
+        let row = iy + l.ny * iz;
+        let rows = l.rows();
+        for (oi, o) in self.offsets.iter().enumerate() {
+            let jx = ix as i64 + o.d[0] as i64;
+            let jy = iy + o.d[1] as usize;
+            let jz = iz as i64 + o.d[2] as i64;
+            if jx < 0 || jx >= l.nx as i64 || jy >= l.ny || jz < 0 || jz >= l.nz as i64 {
+                continue;
+            }
+            let w = self.alive[(oi * rows + row) * self.words_per_row + ix / 64];
+            let j = l.index(jx as usize, jy, jz as usize);
+            f(oi, j, (w >> (ix % 64)) & 1 == 1);
+        }
+    }
+
     /// Break bond (i, offset oi) irreversibly (used to pre-crack or in tests).
     pub fn break_bond(&mut self, oi: usize, i: usize) {
         let [ix, iy, iz] = self.lattice.coords(i);

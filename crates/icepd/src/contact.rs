@@ -289,50 +289,84 @@ impl IceContact {
         let vj = body.lattice.volume();
         let grid = &self.grid;
         let range2 = (range * range) as Real;
-        // A pair within contact range that is not held by an intact bond either had its bond
-        // broken (both ends damaged) or was never bonded: then the two moved apart from their
-        // reference distance > δ to < 2 r_sh, so one of them moved by ≥ (δ − 2 r_sh)/2. Only
-        // such candidates need a search.
+        // A pair within contact range that is not held by an intact bond either
+        // (A) lost its bond: both ends are damaged, and the pair is found from the broken bonds
+        //     of damaged particles, without a search; or
+        // (B) was never bonded: then the two came from a reference distance > δ to < 2 r_sh, so
+        //     one of them moved by ≥ (δ − 2 r_sh)/2; only such particles search the cell list.
         let umin = (0.5 * (body.pmb.horizon - range)).max(0.0) as Real;
         let umin2 = umin * umin;
         let bodyr: &PdBody = body;
-        let cand = |i: usize| {
-            bodyr.damaged[i] != 0 || {
-                let u = &bodyr.u;
-                u[0][i] * u[0][i] + u[1][i] * u[1][i] + u[2][i] * u[2][i] >= umin2
-            }
+        let moved = |i: usize| {
+            let u = &bodyr.u;
+            u[0][i] * u[0][i] + u[1][i] * u[1][i] + u[2][i] * u[2][i] >= umin2
         };
-        // Pair forces, each pair once (from its lower-index candidate end), in index order.
-        let pairs: Vec<(u32, u32, [Real; 3])> = (0..n)
-            .into_par_iter()
-            .with_min_len(2048)
-            .filter(|&i| cand(i))
-            .flat_map_iter(|i| {
-                let p = [pos[0][i] as f64, pos[1][i] as f64, pos[2][i] as f64];
+        let pair_force = |i: usize, j: usize| -> Option<[Real; 3]> {
+            let d = [
+                pos[0][i] - pos[0][j],
+                pos[1][i] - pos[1][j],
+                pos[2][i] - pos[2][j],
+            ];
+            let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+            if r2 >= range2 || r2 == 0.0 {
+                return None;
+            }
+            let r = (r2 as f64).sqrt();
+            let s = (c_sh * (1.0 - r / range) / r * vj) as Real;
+            Some([d[0] * s, d[1] * s, d[2] * s])
+        };
+        let damaged: Vec<u32> = (0..n)
+            .filter(|&i| bodyr.damaged[i] != 0)
+            .map(|i| i as u32)
+            .collect();
+        let movers: Vec<u32> = (0..n).filter(|&i| moved(i)).map(|i| i as u32).collect();
+        let is_mover = |i: usize| moved(i);
+        // (A) each broken bond once, from its positive-offset end.
+        let a_pairs: Vec<Vec<(u32, u32, [Real; 3])>> = damaged
+            .par_chunks(1024)
+            .map(|chunk| {
                 let mut out = Vec::new();
-                grid.for_neighbours(p, |j| {
-                    if j == i || (j < i && cand(j)) {
-                        return;
-                    }
-                    let d = [
-                        pos[0][i] - pos[0][j],
-                        pos[1][i] - pos[1][j],
-                        pos[2][i] - pos[2][j],
-                    ];
-                    let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-                    if r2 >= range2 || r2 == 0.0 {
-                        return;
-                    }
-                    if bodyr.bond_between(i, j) == Some(true) {
-                        return;
-                    }
-                    let r = (r2 as f64).sqrt();
-                    let s = (c_sh * (1.0 - r / range) / r * vj) as Real;
-                    out.push((i as u32, j as u32, [d[0] * s, d[1] * s, d[2] * s]));
-                });
+                for &i in chunk {
+                    let i = i as usize;
+                    bodyr.for_each_half_bond_of(i, |_, j, intact| {
+                        if !intact {
+                            if let Some(f) = pair_force(i, j) {
+                                out.push((i as u32, j as u32, f));
+                            }
+                        }
+                    });
+                }
                 out
             })
             .collect();
+        // (B) pairs outside each other's family, from the lower-index mover.
+        let b_pairs: Vec<Vec<(u32, u32, [Real; 3])>> = if movers.is_empty() {
+            Vec::new()
+        } else {
+            movers
+                .par_chunks(512)
+                .map(|chunk| {
+                    let mut out = Vec::new();
+                    for &i in chunk {
+                        let i = i as usize;
+                        let p = [pos[0][i] as f64, pos[1][i] as f64, pos[2][i] as f64];
+                        grid.for_neighbours(p, |j| {
+                            if j == i || (j < i && is_mover(j)) {
+                                return;
+                            }
+                            if let Some(f) = pair_force(i, j) {
+                                if bodyr.bond_between(i, j).is_none() {
+                                    out.push((i as u32, j as u32, f));
+                                }
+                            }
+                        });
+                    }
+                    out
+                })
+                .collect()
+        };
+        let pairs: Vec<(u32, u32, [Real; 3])> =
+            a_pairs.into_iter().chain(b_pairs).flatten().collect();
         self.pairs = pairs.len();
         for (i, j, f) in pairs {
             for k in 0..3 {
