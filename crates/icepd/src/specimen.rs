@@ -422,6 +422,26 @@ impl SpecimenResult {
             ));
         }
         crate::output::write_atomic(dir.join("force_displacement.csv"), s.as_bytes())?;
+        if !self.curve.is_empty() {
+            let plot = crate::output::LinePlot {
+                title: format!(
+                    "Ice specimen, {}: dx = {} mm, m = {}",
+                    self.summary.load.name(),
+                    self.summary.dx_m * 1e3,
+                    self.summary.m
+                ),
+                x_label: "grip displacement (mm)".into(),
+                y_label: "load (kN)".into(),
+                series: vec![crate::output::Series::new(
+                    "peridynamics",
+                    self.curve.iter().map(|p| p.displacement_m * 1e3).collect(),
+                    self.curve.iter().map(|p| p.force_n / 1e3).collect(),
+                )],
+                ..Default::default()
+            };
+            crate::output::line_plot_png(dir.join("force_displacement.png"), &plot)
+                .map_err(|e| std::io::Error::other(e.to_string()))?;
+        }
         let json = serde_json::to_string_pretty(&self.summary).expect("summary serialises");
         crate::output::write_atomic(dir.join("summary.json"), json.as_bytes())
     }
