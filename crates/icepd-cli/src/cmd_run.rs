@@ -107,10 +107,11 @@ pub fn check(a: &CheckArgs) -> Result<()> {
 
 pub fn run(a: &RunArgs) -> Result<()> {
     let (s, name) = load(a.scenario.as_deref())?;
+    // Without --out, a fresh folder: runs/<name>, or runs/<name>-2, -3, … if taken.
     let out = a
         .out
         .clone()
-        .unwrap_or_else(|| PathBuf::from("runs").join(&name));
+        .unwrap_or_else(|| fresh_dir(Path::new("runs"), &name));
     {
         let sim = Simulation::new(&s).map_err(|e| input_error(e.to_string()))?;
         check_dt(&sim, a.force)?;
@@ -177,4 +178,16 @@ pub fn run(a: &RunArgs) -> Result<()> {
         out.display()
     );
     Ok(())
+}
+
+/// `base/name` if it holds no results yet, else the first free `base/name-k`.
+pub fn fresh_dir(base: &Path, name: &str) -> PathBuf {
+    let first = base.join(name);
+    if !first.join("summary.json").exists() {
+        return first;
+    }
+    (2..)
+        .map(|k| base.join(format!("{name}-{k}")))
+        .find(|d| !d.exists())
+        .expect("some folder name is free")
 }

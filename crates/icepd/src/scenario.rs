@@ -188,6 +188,8 @@ pub struct RunConfig {
     pub load_every: usize,
     /// Snapshots (VTU frame, fragments, damage images) every this many seconds; 0 = none.
     pub snapshot_interval_s: f64,
+    /// Further snapshot times (s), in addition to the interval.
+    pub snapshot_times_s: Vec<f64>,
     /// Write VTU/PVD frames.
     pub vtk: bool,
     /// Write top and side damage images at snapshots.
@@ -206,6 +208,7 @@ impl Default for RunConfig {
             safety: crate::integrator::DEFAULT_SAFETY,
             load_every: 50,
             snapshot_interval_s: 1.0,
+            snapshot_times_s: Vec::new(),
             vtk: true,
             images: true,
             log_every: 2000,
@@ -407,6 +410,13 @@ impl Scenario {
                 r.snapshot_interval_s,
                 "must be ≥ 0 (0 = none)",
             ));
+        }
+        if let Some(t) = r
+            .snapshot_times_s
+            .iter()
+            .find(|t| !(t.is_finite() && **t >= 0.0))
+        {
+            return Err(bad("run.snapshot_times_s", t, "times must be ≥ 0"));
         }
         if !(r.mean_window_start_s.is_finite() && r.mean_window_start_s >= 0.0) {
             return Err(bad(

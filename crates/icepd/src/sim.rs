@@ -392,12 +392,21 @@ pub fn run(
     let mut max_res = 0.0f64;
     let mut max_vert = f64::NEG_INFINITY;
     let mut next_snapshot = 0.0;
+    let mut extra_times = run.snapshot_times_s.clone();
+    extra_times.sort_by(f64::total_cmp);
     let mut last_fragments = 0;
     let t0 = Instant::now();
     loop {
-        if run.snapshot_interval_s > 0.0 && sim.time >= next_snapshot - 1e-12 {
+        let at_interval = run.snapshot_interval_s > 0.0 && sim.time >= next_snapshot - 1e-12;
+        let at_listed = extra_times.first().is_some_and(|t| sim.time >= t - 1e-12);
+        if at_interval || at_listed {
             last_fragments = snapshot(&sim, dir, &mut pvd_ice, &mut pvd_str, &mut frag_csv)?;
-            next_snapshot += run.snapshot_interval_s;
+            while run.snapshot_interval_s > 0.0 && next_snapshot <= sim.time + 1e-12 {
+                next_snapshot += run.snapshot_interval_s;
+            }
+            while extra_times.first().is_some_and(|t| sim.time >= t - 1e-12) {
+                extra_times.remove(0);
+            }
         }
         if sim.step >= steps {
             break;

@@ -65,10 +65,9 @@ fn contact_load_is_minus_the_contact_force_on_the_ice() {
         &s.contact,
     );
     let vol = sim.ice.lattice.volume();
-    let mut on_ice = [0.0f64; 3];
-    for k in 0..3 {
-        on_ice[k] = sim.ice.force[k].iter().map(|f| *f as f64 * vol).sum();
-    }
+    let on_ice: Vec<f64> = (0..3)
+        .map(|k| sim.ice.force[k].iter().map(|f| *f as f64 * vol).sum())
+        .collect();
     // The ice resists the cylinder moving in +x: the load on it points along −x.
     assert!(load[0] < -1e3, "load {load:?}");
     for k in 0..3 {
