@@ -179,16 +179,23 @@ fn init_logging() {
 }
 
 /// Runs a parsed command line.
+///
+/// The whole command runs inside one rayon pool (`install`), so the time loop executes on a
+/// worker thread and each parallel loop of a step is a cheap fork–join, not a hand-off from
+/// the main thread.
 pub fn run(cli: Cli) -> Result<()> {
+    let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(t) = cli.threads {
         if t == 0 || t > 1024 {
             return Err(input_error(format!("--threads {t}: must be in 1..=1024")));
         }
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(t)
-            .build_global()
-            .ok();
+        builder = builder.num_threads(t);
     }
+    let pool = builder.build().context("starting the thread pool")?;
+    pool.install(|| run_in_pool(cli))
+}
+
+fn run_in_pool(cli: Cli) -> Result<()> {
     let start = Instant::now();
     tracing::info!(
         "icepd {} | {} | {} threads",

@@ -81,6 +81,8 @@ pub struct PdBody {
     broken_total: u64,
     /// 1 for a particle that has lost at least one bond (kept up to date by the kernel).
     pub damaged: Vec<u8>,
+    /// Every broken bond (i, j), in the order they broke (deterministic: chunk order).
+    pub broken_pairs: Vec<(u32, u32)>,
     /// (2R+1)³ table over lattice offsets: +(oi+1) for a positive offset, −(oi+1) for the
     /// negative of one, 0 outside the stencil. Used to tell bonded pairs in contact search.
     offset_table: Vec<i32>,
@@ -163,6 +165,7 @@ impl PdBody {
             chunk_rows,
             broken_total: 0,
             damaged: vec![0; n],
+            broken_pairs: Vec::new(),
             offset_table,
         };
         if surface_correction == SurfaceCorrection::Energy {
@@ -263,6 +266,7 @@ impl PdBody {
             );
             self.damaged[i] = 1;
             self.damaged[j] = 1;
+            self.broken_pairs.push((i as u32, j as u32));
         }
     }
 
@@ -446,6 +450,7 @@ impl PdBody {
         let aptr = SyncPtr(self.alive.as_mut_ptr());
         let dptr = SyncPtr(self.damaged.as_mut_ptr());
         let mut broken = 0u64;
+        let mut newly: Vec<Vec<(u32, u32)>> = Vec::new();
         for colour in 0..2 {
             let ctx = KernelCtx {
                 body: self,
@@ -453,7 +458,7 @@ impl PdBody {
                 aptr,
                 dptr,
             };
-            broken += (0..nchunks)
+            let per_chunk: Vec<Vec<(u32, u32)>> = (0..nchunks)
                 .into_par_iter()
                 .filter(|k| k % 2 == colour)
                 .map(|k| {
@@ -464,7 +469,12 @@ impl PdBody {
                     // bits only of its own rows; so tasks of one colour touch disjoint memory.
                     unsafe { ctx.rows(y0, y1) }
                 })
-                .sum::<u64>();
+                .collect();
+            newly.extend(per_chunk);
+        }
+        for v in newly {
+            broken += v.len() as u64;
+            self.broken_pairs.extend(v);
         }
         self.broken_total += broken;
         BondStats { broken }
@@ -496,8 +506,9 @@ thread_local! {
 }
 
 impl KernelCtx<'_> {
-    /// Bond forces of all bonds whose first end lies in rows y0..y1.
-    unsafe fn rows(&self, y0: usize, y1: usize) -> u64 {
+    /// Bond forces of all bonds whose first end lies in rows y0..y1; returns the bonds that
+    /// broke.
+    unsafe fn rows(&self, y0: usize, y1: usize) -> Vec<(u32, u32)> {
         if self.body.surface_correction == SurfaceCorrection::Off {
             self.rows_impl::<false>(y0, y1)
         } else {
@@ -505,7 +516,7 @@ impl KernelCtx<'_> {
         }
     }
 
-    unsafe fn rows_impl<const CORR: bool>(&self, y0: usize, y1: usize) -> u64 {
+    unsafe fn rows_impl<const CORR: bool>(&self, y0: usize, y1: usize) -> Vec<(u32, u32)> {
         let b = self.body;
         let l = &b.lattice;
         let (nx, ny, nz) = (l.nx, l.ny, l.nz);
@@ -515,7 +526,7 @@ impl KernelCtx<'_> {
             s0t: b.pmb.s0_tension as Real,
             s0c: -(b.pmb.s0_compression as Real),
         };
-        let mut broken = 0u64;
+        let mut broken = Vec::new();
         SCRATCH.with(|cell| {
             let mut scratch = cell.borrow_mut();
             if scratch.len() < 4 * nx {
@@ -625,7 +636,7 @@ impl KernelCtx<'_> {
                                     *w &= !(1u64 << (x % 64));
                                     *self.dptr.0.add(i0 + k) = 1;
                                     *self.dptr.0.add(j0 + k) = 1;
-                                    broken += 1;
+                                    broken.push(((i0 + k) as u32, (j0 + k) as u32));
                                 }
                             }
                         }

@@ -31,7 +31,7 @@ impl Default for ContactParams {
             stiffness_factor: 5.0,
             radius_factor: 0.5,
             ice_ice: true,
-            skin_factor: 0.3,
+            skin_factor: 0.1,
         }
     }
 }
@@ -315,28 +315,17 @@ impl IceContact {
             let s = (c_sh * (1.0 - r / range) / r * vj) as Real;
             Some([d[0] * s, d[1] * s, d[2] * s])
         };
-        let damaged: Vec<u32> = (0..n)
-            .filter(|&i| bodyr.damaged[i] != 0)
-            .map(|i| i as u32)
-            .collect();
         let movers: Vec<u32> = (0..n).filter(|&i| moved(i)).map(|i| i as u32).collect();
         let is_mover = |i: usize| moved(i);
-        // (A) each broken bond once, from its positive-offset end.
-        let a_pairs: Vec<Vec<(u32, u32, [Real; 3])>> = damaged
-            .par_chunks(1024)
+        // (A) each broken bond once.
+        let a_pairs: Vec<Vec<(u32, u32, [Real; 3])>> = bodyr
+            .broken_pairs
+            .par_chunks(4096)
             .map(|chunk| {
-                let mut out = Vec::new();
-                for &i in chunk {
-                    let i = i as usize;
-                    bodyr.for_each_half_bond_of(i, |_, j, intact| {
-                        if !intact {
-                            if let Some(f) = pair_force(i, j) {
-                                out.push((i as u32, j as u32, f));
-                            }
-                        }
-                    });
-                }
-                out
+                chunk
+                    .iter()
+                    .filter_map(|&(i, j)| pair_force(i as usize, j as usize).map(|f| (i, j, f)))
+                    .collect()
             })
             .collect();
         // (B) pairs outside each other's family, from the lower-index mover.
