@@ -575,24 +575,12 @@ fn snapshot(
         })
         .collect();
     if let Some(p) = pvd_ice {
-        let disp: Vec<[f32; 3]> = (0..n)
-            .map(|i| {
-                [
-                    sim.ice.u[0][i] as f32,
-                    sim.ice.u[1][i] as f32,
-                    sim.ice.u[2][i] as f32,
-                ]
-            })
-            .collect();
-        let vel: Vec<[f32; 3]> = (0..n)
-            .map(|i| {
-                [
-                    sim.ice.v[0][i] as f32,
-                    sim.ice.v[1][i] as f32,
-                    sim.ice.v[2][i] as f32,
-                ]
-            })
-            .collect();
+        let vec3 = |f: &[Vec<Real>; 3]| -> Vec<[f32; 3]> {
+            (0..n)
+                .map(|i| [f[0][i] as f32, f[1][i] as f32, f[2][i] as f32])
+                .collect()
+        };
+        let (disp, vel) = (vec3(&sim.ice.u), vec3(&sim.ice.v));
         let frame = VtuFrame::new(&pos)
             .with_scalar("damage", &damage[..])
             .with_scalar("fragment", &frag[..])
