@@ -42,7 +42,7 @@ pub fn gravity_buoyancy(z: f64, dx: f64, rho_ice: f64, water: &Water) -> f64 {
     water.gravity * (-rho_ice + water.density * submerged_fraction(z, dx))
 }
 
-/// Height of the bottom of a floating sheet of `layers` particle layers at equilibrium:
+/// Depth of the bottom of a floating sheet of thickness `thickness` at equilibrium:
 /// buoyancy of the submerged depth d balances the weight, d = h ρ_i/ρ_w.
 pub fn floating_draft(thickness: f64, rho_ice: f64, water: &Water) -> f64 {
     thickness * rho_ice / water.density
