@@ -5,7 +5,8 @@
 //! from j towards k, i.e. it would attract; Silling (2000) and Madenci & Oterkus (2014) define
 //! it as a repulsion. icepd uses the repulsive form: the force density on j is
 //! c_sh (1 − r/(2 r_sh)) (y_j − y_k)/r for r < 2 r_sh, in N/m⁶ like a bond force density, so the
-//! force in newtons between two particles is f · V_j · V_k (docs/model.md).
+//! force in newtons between two particles is f · V_j · V_k (docs/model.md). Between the hull
+//! and the ice the force acts along the hull's outward normal (see `StructureParticles`).
 
 use crate::bonds::{PdBody, Real};
 use glam::DVec3;
@@ -153,8 +154,15 @@ impl CellGrid {
 }
 
 /// A rigid structure discretised as particles (body frame), with its static cell grid.
+///
+/// Each particle carries the hull's outward normal at its place, and pushes ice along it: a
+/// single layer of particles repelling along the pair vector would have no normal force on
+/// an ice particle lying in the layer, so ice driven hard enough would pass through the hull.
+/// Along the normal, the repulsion of a flat wall grows monotonically up to the wall.
 pub struct StructureParticles {
     pub points: Vec<DVec3>,
+    /// Outward unit normal of the surface at each particle.
+    pub normals: Vec<DVec3>,
     /// Volume attributed to each structure particle (m³): spacing² · dx, a patch of a shell one
     /// ice lattice spacing thick.
     pub volume: f64,
@@ -162,10 +170,16 @@ pub struct StructureParticles {
 }
 
 impl StructureParticles {
-    pub fn new(points: Vec<DVec3>, volume: f64, contact_range: f64) -> Self {
+    pub fn new(points: Vec<DVec3>, normals: Vec<DVec3>, volume: f64, contact_range: f64) -> Self {
+        assert_eq!(
+            points.len(),
+            normals.len(),
+            "one normal per structure particle"
+        );
         let grid = CellGrid::build(points.len(), |i| points[i].to_array(), contact_range, 4096);
         StructureParticles {
             points,
+            normals,
             volume,
             grid,
         }
@@ -189,6 +203,7 @@ pub fn structure_ice(
     let vi = body.lattice.volume();
     let grid = &structure.grid;
     let pts = &structure.points;
+    let nrm = &structure.normals;
     const CH: usize = 2048;
     let [fx, fy, fz] = &mut body.force;
     let partial: Vec<[f64; 3]> = fx
@@ -211,11 +226,11 @@ pub fn structure_ice(
                 let pv = DVec3::from_array(p);
                 let mut f = DVec3::ZERO;
                 grid.for_neighbours(p, |k| {
-                    let d = pv - pts[k];
-                    let r = d.length();
-                    if r < range && r > 0.0 {
-                        // Repulsive Eq. 10: force density on the ice particle, N/m⁶ × V_k.
-                        f += d * (c_sh * (1.0 - r / range) / r * vk);
+                    let r = (pv - pts[k]).length();
+                    if r < range {
+                        // Repulsive Eq. 10 with the magnitude c_sh (1 − r/(2 r_sh)), directed
+                        // along the hull's outward normal: force density on the ice, × V_k.
+                        f += nrm[k] * (c_sh * (1.0 - r / range) * vk);
                     }
                 });
                 if f != DVec3::ZERO {
