@@ -76,7 +76,7 @@ impl OnOff {
 #[derive(Args, Debug, Clone)]
 pub struct SpecimenOptions {
     /// Loading velocity of the moving grip (m/s).
-    #[arg(long, default_value_t = 0.01)]
+    #[arg(long, default_value_t = 0.01, allow_negative_numbers = true)]
     pub velocity: f64,
     /// Use only the test's own critical stretch (s0t in tension, s0c in compression).
     #[arg(long)]
@@ -95,10 +95,10 @@ pub struct SpecimenArgs {
     #[arg(long, value_enum)]
     pub load: LoadArg,
     /// Lattice spacing (m).
-    #[arg(long, default_value_t = 0.005)]
+    #[arg(long, default_value_t = 0.005, allow_negative_numbers = true)]
     pub dx: f64,
     /// Horizon ratio m = δ/dx.
-    #[arg(long, default_value_t = 3.015)]
+    #[arg(long, default_value_t = 3.015, allow_negative_numbers = true)]
     pub m: f64,
     #[command(flatten)]
     pub opts: SpecimenOptions,
