@@ -435,11 +435,9 @@ impl PdBody {
     /// Evaluates the bond forces into `self.force` (overwriting it) and breaks bonds whose
     /// stretch leaves [−s0c, s0t] (Eq. 6: a bond carries no force from the step it breaks).
     pub fn compute_bond_forces(&mut self) -> BondStats {
-        let n = self.len();
         for f in self.force.iter_mut() {
             f.par_chunks_mut(16 * 1024).for_each(|c| c.fill(0.0));
         }
-        let _ = n;
         let ny = self.lattice.ny;
         let nchunks = ny.div_ceil(self.chunk_rows);
         let fptr = [
@@ -562,22 +560,7 @@ impl KernelCtx<'_> {
                                 *m = ((*words.add(x / 64) >> (x % 64)) & 1) as Real;
                             }
                         }
-                        let u = [
-                            &b.u[0][i0..i0 + n],
-                            &b.u[1][i0..i0 + n],
-                            &b.u[2][i0..i0 + n],
-                            &b.u[0][j0..j0 + n],
-                            &b.u[1][j0..j0 + n],
-                            &b.u[2][j0..j0 + n],
-                        ];
-                        let g = [
-                            &b.corr[0][i0..i0 + n],
-                            &b.corr[1][i0..i0 + n],
-                            &b.corr[2][i0..i0 + n],
-                            &b.corr[0][j0..j0 + n],
-                            &b.corr[1][j0..j0 + n],
-                            &b.corr[2][j0..j0 + n],
-                        ];
+                        let (u, g) = (row_ends(&b.u, i0, j0, n), row_ends(&b.corr, i0, j0, n));
                         let m = if masked { Some(&mask[..n]) } else { None };
                         let exceed = if ri != rj {
                             // Different rows: write both ends directly (disjoint slices).
@@ -646,6 +629,19 @@ impl KernelCtx<'_> {
         });
         broken
     }
+}
+
+/// The x, y, z components of a field over n lanes at the i ends, then at the j ends.
+#[inline(always)]
+fn row_ends(f: &[Vec<Real>; 3], i0: usize, j0: usize, n: usize) -> [&[Real]; 6] {
+    [
+        &f[0][i0..i0 + n],
+        &f[1][i0..i0 + n],
+        &f[2][i0..i0 + n],
+        &f[0][j0..j0 + n],
+        &f[1][j0..j0 + n],
+        &f[2][j0..j0 + n],
+    ]
 }
 
 #[derive(Clone, Copy, PartialEq, Eq)]

@@ -453,8 +453,8 @@ pub fn run(
             acc_n = 0;
         }
         if sim.step % run.log_every as u64 == 0 || sim.step == steps {
-            let umax = sim.ice.v[2].iter().fold(0.0f32, |a, v| a.max(v.abs()));
-            if !umax.is_finite() {
+            // f32::max would skip a NaN, so test finiteness directly.
+            if sim.ice.v.iter().flatten().any(|v| !v.is_finite()) {
                 return Err(SimError::BlowUp {
                     step: sim.step,
                     time: sim.time,
