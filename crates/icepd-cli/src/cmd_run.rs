@@ -348,6 +348,26 @@ pub fn run(a: &RunArgs) -> Result<()> {
                 p.kinetic_j,
                 1e3 * p.wall_per_step_s
             );
+            let t = &p.timings;
+            let total = (t.integrate_s
+                + t.bonds_s
+                + t.body_forces_s
+                + t.structure_contact_s
+                + t.ice_contact_s)
+                .max(1e-300);
+            let pc = |x: f64| 100.0 * x / total;
+            tracing::info!(
+                "    time split: bonds {:.0}%  hull contact {:.0}%  ice contact {:.0}%  body forces {:.0}%  integration {:.0}% | hull: {} particles measured | ice contact: {} pairs, {} candidates, {} rebuilds",
+                pc(t.bonds_s),
+                pc(t.structure_contact_s),
+                pc(t.ice_contact_s),
+                pc(t.body_forces_s),
+                pc(t.integrate_s),
+                p.structure_candidates,
+                p.ice_contact_pairs,
+                p.ice_contact_candidates,
+                p.ice_contact_rebuilds
+            );
         }
     });
     if let Some(b) = &bar {

@@ -127,8 +127,20 @@ impl CellGrid {
         for k in 0..3 {
             dims[k] = (((hi[k] - lo[k]) / cell).floor() as usize + 1).clamp(1, max_cells);
         }
+        Self::fill(n, point, cell, lo, dims)
+    }
+
+    /// Bins the points into the grid of `dims` cells of size `cell` from `origin` (points
+    /// outside clamp to the border cells).
+    fn fill(
+        n: usize,
+        point: impl Fn(usize) -> [f64; 3],
+        cell: f64,
+        origin: [f64; 3],
+        dims: [usize; 3],
+    ) -> Self {
         let mut g = CellGrid {
-            origin: lo,
+            origin,
             cell,
             dims,
             start: vec![0; dims[0] * dims[1] * dims[2] + 1],
@@ -158,18 +170,65 @@ impl CellGrid {
         max_total: usize,
     ) -> Self {
         let (lo, hi) = finite_bounds(n, &point);
-        let mut c = cell;
-        if lo[0].is_finite() {
-            let cells = |c: f64| -> f64 {
-                (0..3)
-                    .map(|k| ((hi[k] - lo[k]) / c).floor() + 1.0)
-                    .product::<f64>()
-            };
-            while cells(c) > max_total as f64 {
-                c *= 1.25;
+        Self::build_in_box(n, point, cell, max_total, lo, hi)
+    }
+
+    /// Like `build_bounded`, over the box that holds all but the outermost `trim` fraction of
+    /// the points on each side of each axis: a few particles flung far (crushed ice sinking
+    /// metres below the sheet) no longer stretch the grid and inflate every cell; they fall
+    /// into the border cells, which stays correct (a clamped point's cell is never further
+    /// from a neighbour's than its own would be).
+    pub fn build_trimmed(
+        n: usize,
+        point: impl Fn(usize) -> [f64; 3] + Copy + Sync,
+        cell: f64,
+        max_total: usize,
+        trim: f64,
+    ) -> Self {
+        let (mut lo, mut hi) = finite_bounds(n, &point);
+        let k = ((n as f64 * trim) as usize).min(n.saturating_sub(1) / 2);
+        if k > 0 {
+            for a in 0..3 {
+                let mut c: Vec<f64> = (0..n)
+                    .into_par_iter()
+                    .map(|i| point(i)[a])
+                    .filter(|x| x.is_finite())
+                    .collect();
+                if c.len() > 2 * k {
+                    let m = c.len();
+                    lo[a] = *c.select_nth_unstable_by(k, f64::total_cmp).1;
+                    hi[a] = *c.select_nth_unstable_by(m - 1 - k, f64::total_cmp).1;
+                }
             }
         }
-        Self::build(n, point, c, usize::MAX)
+        Self::build_in_box(n, point, cell, max_total, lo, hi)
+    }
+
+    fn build_in_box(
+        n: usize,
+        point: impl Fn(usize) -> [f64; 3] + Copy,
+        cell: f64,
+        max_total: usize,
+        lo: [f64; 3],
+        hi: [f64; 3],
+    ) -> Self {
+        if n == 0 || !lo[0].is_finite() {
+            return Self::build(n, point, cell, usize::MAX);
+        }
+        let mut c = cell;
+        let cells = |c: f64| -> f64 {
+            (0..3)
+                .map(|k| ((hi[k] - lo[k]) / c).floor() + 1.0)
+                .product::<f64>()
+        };
+        while cells(c) > max_total as f64 {
+            c *= 1.25;
+        }
+        let mut dims = [1usize; 3];
+        for k in 0..3 {
+            dims[k] = (((hi[k] - lo[k]) / c).floor() as usize + 1).max(1);
+        }
+        Self::fill(n, point, c, lo, dims)
     }
 
     #[inline]
@@ -224,6 +283,17 @@ impl CellGrid {
     /// Calls f(j) for every point in the 27 cells around p.
     #[inline]
     pub fn for_neighbours(&self, p: [f64; 3], mut f: impl FnMut(usize)) {
+        self.for_neighbour_slots(p, |slots| {
+            for &j in &self.ids[slots] {
+                f(j as usize);
+            }
+        });
+    }
+
+    /// Calls f with the ranges of `ids` (one per row of three cells) that hold the points in
+    /// the 27 cells around p.
+    #[inline]
+    pub fn for_neighbour_slots(&self, p: [f64; 3], mut f: impl FnMut(std::ops::Range<usize>)) {
         let c = [self.axis(0, p[0]), self.axis(1, p[1]), self.axis(2, p[2])];
         let r = |k: usize| c[k].saturating_sub(1)..=(c[k] + 1).min(self.dims[k] - 1);
         for z in r(2) {
@@ -232,9 +302,7 @@ impl CellGrid {
                 let xr = r(0);
                 let a = self.start[row + xr.start()] as usize;
                 let b = self.start[row + xr.end() + 1] as usize;
-                for &j in &self.ids[a..b] {
-                    f(j as usize);
-                }
+                f(a..b);
             }
         }
     }
@@ -373,9 +441,9 @@ pub fn structure_ice_with(
                 let pv = DVec3::from_array(p);
                 let mut f = DVec3::ZERO;
                 if let Some(shape) = surface {
-                    let d = shape.signed_distance(pv);
+                    let (d, n) = shape.distance_and_normal(pv);
                     if d < range {
-                        f = shape.outward_normal(pv) * surface_wall_force(c_sh, dx, range, d);
+                        f = n * surface_wall_force(c_sh, dx, range, d);
                     }
                 } else {
                     grid.for_neighbours(p, |k| {
@@ -388,24 +456,7 @@ pub fn structure_ice_with(
                         }
                     });
                 }
-                if cap > 0.0 {
-                    let m = f.length();
-                    if m > cap {
-                        f *= cap / m;
-                    }
-                }
-                if mu > 0.0 && f != DVec3::ZERO {
-                    let fnorm = f.length();
-                    let nhat = f / fnorm;
-                    let v = DVec3::new(vel[0][i] as f64, vel[1][i] as f64, vel[2][i] as f64)
-                        - sliding.velocity;
-                    let vt = v - nhat * v.dot(nhat);
-                    let vtn = vt.length();
-                    if vtn > 0.0 {
-                        let ft = (mu * fnorm).min(rho * vtn / sliding.dt);
-                        f -= vt * (ft / vtn);
-                    }
-                }
+                let f = cap_and_friction(f, i, vel, sliding, cap, mu, rho);
                 if f != DVec3::ZERO {
                     fx[l] += f.x as Real;
                     fy[l] += f.y as Real;
@@ -427,6 +478,233 @@ pub fn structure_ice_with(
     total
 }
 
+/// Where one ice particle was last measured against the structure: its position, the time,
+/// and how far (m) the particle and the structure together may move before it can be within
+/// the contact range (≤ 0: measure it every step).
+#[derive(Clone, Copy, Debug)]
+struct Anchor {
+    p: [Real; 3],
+    t: f64,
+    margin: f64,
+}
+
+const UNANCHORED: Anchor = Anchor {
+    p: [0.0; 3],
+    t: 0.0,
+    margin: f64::NEG_INFINITY,
+};
+
+/// Exact-surface structure–ice contact that measures an ice particle only when it can be in
+/// contact: the signed distance is 1-Lipschitz, so a particle found at distance d from the
+/// surface stays beyond the range R while its own displacement plus the structure's since then
+/// is below d − R. Far particles are bounded by the structure grid's box instead. Skipped
+/// particles are exactly those whose force is zero, so the forces and the load are the same
+/// numbers as [`structure_ice_with`] (`tests/structure_contact_parity.rs`); the anchors are
+/// derived state (a fresh one after a resume gives the same results).
+pub struct StructureContact {
+    anchors: Vec<Anchor>,
+    /// Ice particles measured against the surface at the last step.
+    pub evaluated: usize,
+}
+
+impl StructureContact {
+    pub fn new(n: usize) -> Self {
+        StructureContact {
+            anchors: vec![UNANCHORED; n],
+            evaluated: 0,
+        }
+    }
+
+    /// Forgets every bound (the next step measures every particle near the structure).
+    pub fn reset(&mut self) {
+        self.anchors.fill(UNANCHORED);
+    }
+
+    /// [`structure_ice_with`] for a structure moving at `speed` (m/s) at `time`; the
+    /// particle-wall model (or no shape) takes the plain path.
+    #[allow(clippy::too_many_arguments)]
+    pub fn apply(
+        &mut self,
+        body: &mut PdBody,
+        pos: &[Vec<Real>; 3],
+        structure: &StructureParticles,
+        shape: Option<&crate::bodies::Shape>,
+        origin: DVec3,
+        time: f64,
+        speed: f64,
+        sliding: Sliding,
+        params: &ContactParams,
+    ) -> [f64; 3] {
+        use crate::bodies::Geometry;
+        let shape = match (params.structure_model, shape) {
+            (StructureModel::Surface, Some(s)) => s,
+            _ => {
+                self.evaluated = body.len();
+                return structure_ice_with(body, pos, structure, shape, origin, sliding, params);
+            }
+        };
+        if self.anchors.len() != body.len() {
+            self.anchors = vec![UNANCHORED; body.len()];
+        }
+        let mu = params.friction;
+        let rho = body.pmb.density;
+        let dx = body.lattice.dx;
+        let c_sh = params.stiffness_factor * body.micro_modulus;
+        let range = 2.0 * params.radius_factor * dx;
+        let vi = body.lattice.volume();
+        let cap = params.crushing_pressure_pa / dx;
+        // Rounding of f32 positions (~1e-6 m) and of the sums below.
+        let slack = 1e-3 * dx + 1e-5;
+        let grid = &structure.grid;
+        let occupied = &structure.occupied;
+        let box_lo = grid.origin;
+        let box_hi: [f64; 3] =
+            std::array::from_fn(|k| grid.origin[k] + grid.dims[k] as f64 * grid.cell);
+        const CH: usize = 2048;
+        let vel = &body.v;
+        let [fx, fy, fz] = body.force.split_mut();
+        let partial: Vec<([f64; 3], usize)> = fx
+            .par_chunks_mut(CH)
+            .zip(fy.par_chunks_mut(CH))
+            .zip(fz.par_chunks_mut(CH))
+            .zip(self.anchors.par_chunks_mut(CH))
+            .enumerate()
+            .map(|(c, (((fx, fy), fz), anchors))| {
+                let mut load = [0.0f64; 3];
+                let mut evaluated = 0;
+                for l in 0..fx.len() {
+                    let i = c * CH + l;
+                    let a = &mut anchors[l];
+                    let q = [pos[0][i], pos[1][i], pos[2][i]];
+                    if a.margin > 0.0 {
+                        let d = [q[0] - a.p[0], q[1] - a.p[1], q[2] - a.p[2]];
+                        let moved = ((d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) as f64).sqrt()
+                            + speed * (time - a.t);
+                        if moved <= a.margin {
+                            continue;
+                        }
+                    }
+                    let p = [
+                        q[0] as f64 - origin.x,
+                        q[1] as f64 - origin.y,
+                        q[2] as f64 - origin.z,
+                    ];
+                    a.p = q;
+                    a.t = time;
+                    // Outside the grid's box grown by the range: culled until it moves the gap.
+                    let mut gap = 0.0f64;
+                    for k in 0..3 {
+                        gap = gap
+                            .max(box_lo[k] - range - p[k])
+                            .max(p[k] - box_hi[k] - range);
+                    }
+                    if gap > 0.0 {
+                        a.margin = gap - slack;
+                        continue;
+                    }
+                    if !occupied[grid.cell_of(p)] {
+                        // Culled while it stays in this cell: the distance to its faces (0 in
+                        // the border ring outside the cells, which clamps).
+                        let mut room = f64::INFINITY;
+                        for k in 0..3 {
+                            let t = (p[k] - grid.origin[k]) / grid.cell;
+                            room = if t >= 0.0 && t < grid.dims[k] as f64 {
+                                room.min((t - t.floor()).min(t.floor() + 1.0 - t) * grid.cell)
+                            } else {
+                                0.0
+                            };
+                        }
+                        a.margin = room - slack;
+                        continue;
+                    }
+                    evaluated += 1;
+                    let (d, n) = shape.distance_and_normal(DVec3::from_array(p));
+                    a.margin = d - range - slack;
+                    if d >= range {
+                        continue;
+                    }
+                    let f = n * surface_wall_force(c_sh, dx, range, d);
+                    let f = cap_and_friction(f, i, vel, sliding, cap, mu, rho);
+                    if f != DVec3::ZERO {
+                        fx[l] += f.x as Real;
+                        fy[l] += f.y as Real;
+                        fz[l] += f.z as Real;
+                        load[0] -= f.x * vi;
+                        load[1] -= f.y * vi;
+                        load[2] -= f.z * vi;
+                    }
+                }
+                (load, evaluated)
+            })
+            .collect();
+        let mut total = [0.0f64; 3];
+        self.evaluated = 0;
+        for (p, e) in partial {
+            for k in 0..3 {
+                total[k] += p[k];
+            }
+            self.evaluated += e;
+        }
+        total
+    }
+}
+
+/// The crushing cap (force density at most `cap`, 0 = none) and Coulomb friction μ against
+/// the structure's sliding, applied to the wall force density `f` on ice particle `i`.
+#[inline]
+fn cap_and_friction(
+    mut f: DVec3,
+    i: usize,
+    vel: &crate::bonds::Field3,
+    sliding: Sliding,
+    cap: f64,
+    mu: f64,
+    rho: f64,
+) -> DVec3 {
+    if cap > 0.0 {
+        let m = f.length();
+        if m > cap {
+            f *= cap / m;
+        }
+    }
+    if mu > 0.0 && f != DVec3::ZERO {
+        let fnorm = f.length();
+        let nhat = f / fnorm;
+        let v = DVec3::new(vel[0][i] as f64, vel[1][i] as f64, vel[2][i] as f64) - sliding.velocity;
+        let vt = v - nhat * v.dot(nhat);
+        let vtn = vt.length();
+        if vtn > 0.0 {
+            let ft = (mu * fnorm).min(rho * vtn / sliding.dt);
+            f -= vt * (ft / vtn);
+        }
+    }
+    f
+}
+
+/// Sort key of the pair (i, j): i in the high half.
+#[inline]
+fn pair_key(i: u32, j: u32) -> u64 {
+    ((i as u64) << 32) | j as u64
+}
+
+/// The union of two sorted key lists, sorted.
+fn merge_sorted(a: &[u64], b: &[u64]) -> Vec<u64> {
+    let mut out = Vec::with_capacity(a.len() + b.len());
+    let (mut x, mut y) = (0, 0);
+    while x < a.len() && y < b.len() {
+        if a[x] <= b[y] {
+            out.push(a[x]);
+            x += 1;
+        } else {
+            out.push(b[y]);
+            y += 1;
+        }
+    }
+    out.extend_from_slice(&a[x..]);
+    out.extend_from_slice(&b[y..]);
+    out
+}
+
 /// Ice–ice contact between particles that are not bonded (never were, or whose bond broke).
 ///
 /// A Verlet list: at a rebuild every unbonded pair within `range + skin` goes into `list`; the
@@ -443,6 +721,28 @@ pub struct IceContact {
     list: Vec<(u32, u32)>,
     /// Length of `PdBody::broken_pairs` at the last rebuild.
     broken_seen: usize,
+    /// The broken pairs seen so far as sorted keys (i << 32 | j): derived from
+    /// `PdBody::broken_pairs`, rebuilt after a resume.
+    broken_sorted: Vec<u64>,
+    /// The grid of the last rebuild (cells ≥ range + skin, from `built_at`), for the fast
+    /// particles' searches; derived, rebuilt from `built_at` after a resume.
+    grid: Option<CellGrid>,
+    /// Scratch flags of the fast particles (all false between steps).
+    is_fast: Vec<bool>,
+    /// Fast particles at the last evaluation (searched on their own, see `apply`).
+    pub fast: usize,
+}
+
+/// The ice–ice search grid over the places `at`, cells at least `reach` wide.
+fn rebuild_grid(at: &[Vec<Real>; 3], reach: f64) -> CellGrid {
+    let n = at[0].len();
+    CellGrid::build_trimmed(
+        n,
+        |i| [at[0][i] as f64, at[1][i] as f64, at[2][i] as f64],
+        reach,
+        2 * n + 1024,
+        1e-3,
+    )
 }
 
 impl IceContact {
@@ -453,6 +753,10 @@ impl IceContact {
             pairs: 0,
             list: Vec::new(),
             broken_seen: 0,
+            broken_sorted: Vec::new(),
+            grid: None,
+            is_fast: Vec::new(),
+            fast: 0,
         }
     }
 
@@ -462,6 +766,14 @@ impl IceContact {
     }
 
     /// Adds ice–ice contact force densities to `body.force`.
+    ///
+    /// Particles that have moved half a skin since the last rebuild ("fast": crushed ice
+    /// flung off, a few among many) no longer force a rebuild each: while they are fewer than
+    /// `fast_limit`, their pairs are searched every step instead — against the grid of the
+    /// last rebuild for the others (each within half a skin of its place there) and among
+    /// themselves on a small grid of their current places — and the list's pairs that involve
+    /// them are skipped. So the rebuild rate follows the bulk of the ice, not its fastest
+    /// particle.
     pub fn apply(&mut self, body: &mut PdBody, pos: &[Vec<Real>; 3], params: &ContactParams) {
         let n = body.len();
         let dx = body.lattice.dx;
@@ -469,27 +781,43 @@ impl IceContact {
         let skin = params.skin_factor * dx;
         let half2 = (0.5 * skin * 0.5 * skin) as Real;
         let built = &self.built_at;
-        // Largest squared displacement since the last build, per chunk of contiguous slices
-        // (vectorised max).
+        // Particles that moved more than half a skin since the last build, in index order.
         const CH: usize = 4096;
-        let moved = self.rebuilds == 0
-            || (0..n.div_ceil(CH)).into_par_iter().any(|c| {
-                let r = c * CH..((c + 1) * CH).min(n);
-                let (px, py, pz) = (&pos[0][r.clone()], &pos[1][r.clone()], &pos[2][r.clone()]);
-                let (bx, by, bz) = (&built[0][r.clone()], &built[1][r.clone()], &built[2][r]);
-                let mut m: Real = 0.0;
-                for l in 0..px.len() {
-                    let d = [px[l] - bx[l], py[l] - by[l], pz[l] - bz[l]];
-                    m = m.max(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-                }
-                m > half2
-            });
-        if moved {
+        let fast: Vec<u32> = if self.rebuilds == 0 {
+            Vec::new()
+        } else {
+            (0..n.div_ceil(CH))
+                .into_par_iter()
+                .flat_map_iter(|c| {
+                    let r = c * CH..((c + 1) * CH).min(n);
+                    let (px, py, pz) = (&pos[0][r.clone()], &pos[1][r.clone()], &pos[2][r.clone()]);
+                    let (bx, by, bz) = (&built[0][r.clone()], &built[1][r.clone()], &built[2][r]);
+                    let mut out = Vec::new();
+                    for l in 0..px.len() {
+                        let d = [px[l] - bx[l], py[l] - by[l], pz[l] - bz[l]];
+                        // A NaN displacement (never built) counts as moved.
+                        let m2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                        if m2 > half2 || m2.is_nan() {
+                            out.push((c * CH + l) as u32);
+                        }
+                    }
+                    out
+                })
+                .collect()
+        };
+        let fast_limit = 256.max(n / 64);
+        let fast = if self.rebuilds == 0 || fast.len() > fast_limit {
             self.rebuild(body, pos, range, skin);
-        }
+            Vec::new()
+        } else {
+            fast
+        };
         let c_sh = params.stiffness_factor * body.micro_modulus;
         let vj = body.lattice.volume();
         let range2 = (range * range) as Real;
+        // c_sh (1 − r/R)/r · V_j = c_sh V_j (1/r − 1/R), in the lattice's precision.
+        let k_sh = (c_sh * vj) as Real;
+        let inv_range = (1.0 / range) as Real;
         let pair_force = |i: usize, j: usize| -> Option<[Real; 3]> {
             let d = [
                 pos[0][i] - pos[0][j],
@@ -500,22 +828,83 @@ impl IceContact {
             if r2 >= range2 || r2 == 0.0 {
                 return None;
             }
-            let r = (r2 as f64).sqrt();
-            let s = (c_sh * (1.0 - r / range) / r * vj) as Real;
+            let s = k_sh * (1.0 / r2.sqrt() - inv_range);
             Some([d[0] * s, d[1] * s, d[2] * s])
         };
+        if self.is_fast.len() != n {
+            self.is_fast = vec![false; n];
+        }
+        for &i in &fast {
+            self.is_fast[i as usize] = true;
+        }
+        let is_fast = &self.is_fast;
+        let any_fast = !fast.is_empty();
         let fresh = &body.broken_pairs[self.broken_seen.min(body.broken_pairs.len())..];
-        let forces: Vec<Vec<(u32, u32, [Real; 3])>> = self
+        let mut forces: Vec<Vec<(u32, u32, [Real; 3])>> = self
             .list
             .par_chunks(8192)
             .chain(fresh.par_chunks(8192))
             .map(|chunk| {
                 chunk
                     .iter()
+                    .filter(|&&(i, j)| !any_fast || !(is_fast[i as usize] || is_fast[j as usize]))
                     .filter_map(|&(i, j)| pair_force(i as usize, j as usize).map(|f| (i, j, f)))
                     .collect()
             })
             .collect();
+        if any_fast {
+            if self.grid.is_none() {
+                // After a resume: the grid of the last rebuild, from the places it was built at.
+                self.grid = Some(rebuild_grid(&self.built_at, range + skin));
+            }
+            let grid = self.grid.as_ref().expect("grid of the last rebuild");
+            // Fast particles among themselves, on a grid of their current places.
+            let fast_at = |k: usize| {
+                let i = fast[k] as usize;
+                [pos[0][i] as f64, pos[1][i] as f64, pos[2][i] as f64]
+            };
+            let mine = CellGrid::build_bounded(fast.len(), fast_at, range, 8 * fast.len() + 64);
+            let unbonded = |i: usize, j: usize| body.bond_between(i, j) != Some(true);
+            let found: Vec<Vec<(u32, u32, [Real; 3])>> = fast
+                .par_chunks(64)
+                .enumerate()
+                .map(|(c, chunk)| {
+                    let mut out = Vec::new();
+                    for (l, &i) in chunk.iter().enumerate() {
+                        let k = c * 64 + l;
+                        let i = i as usize;
+                        let p = [pos[0][i] as f64, pos[1][i] as f64, pos[2][i] as f64];
+                        grid.for_neighbours(p, |j| {
+                            if is_fast[j] {
+                                return;
+                            }
+                            if let Some(f) = pair_force(i, j) {
+                                if unbonded(i, j) {
+                                    out.push((i as u32, j as u32, f));
+                                }
+                            }
+                        });
+                        mine.for_neighbours(p, |m| {
+                            if m <= k {
+                                return;
+                            }
+                            let j = fast[m] as usize;
+                            if let Some(f) = pair_force(i, j) {
+                                if unbonded(i, j) {
+                                    out.push((i as u32, j as u32, f));
+                                }
+                            }
+                        });
+                    }
+                    out
+                })
+                .collect();
+            forces.extend(found);
+            for &i in &fast {
+                self.is_fast[i as usize] = false;
+            }
+        }
+        self.fast = fast.len();
         self.pairs = forces.iter().map(|v| v.len()).sum();
         for (i, j, f) in forces.into_iter().flatten() {
             for k in 0..3 {
@@ -525,7 +914,8 @@ impl IceContact {
         }
     }
 
-    /// Rebuilds the candidate list: unbonded pairs closer than `range + skin`.
+    /// Rebuilds the candidate list: unbonded pairs closer than `range + skin`, sorted by
+    /// (i, j) so that the per-step pass walks the particle arrays in order.
     fn rebuild(&mut self, body: &PdBody, pos: &[Vec<Real>; 3], range: f64, skin: f64) {
         let n = body.len();
         let reach = range + skin;
@@ -538,14 +928,26 @@ impl IceContact {
             ];
             d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < reach2
         };
-        // (A) pairs that lost their bond.
-        let mut list: Vec<(u32, u32)> = body
-            .broken_pairs
+        // (A) pairs that lost their bond, from a sorted copy of the broken-pair list (merged
+        // with the bonds broken since the last rebuild): i ascending, j a lattice neighbour of
+        // i, so the distance checks stream through memory.
+        let merged = self.broken_sorted.len();
+        if merged < body.broken_pairs.len() {
+            let mut fresh: Vec<u64> = body.broken_pairs[merged..]
+                .iter()
+                .map(|&(i, j)| pair_key(i, j))
+                .collect();
+            fresh.par_sort_unstable();
+            let old = std::mem::take(&mut self.broken_sorted);
+            self.broken_sorted = merge_sorted(&old, &fresh);
+        }
+        let mut keys: Vec<u64> = self
+            .broken_sorted
             .par_chunks(8192)
             .map(|c| {
                 c.iter()
                     .copied()
-                    .filter(|&(i, j)| close(i as usize, j as usize))
+                    .filter(|&k| close((k >> 32) as usize, (k & 0xffff_ffff) as usize))
                     .collect::<Vec<_>>()
             })
             .collect::<Vec<_>>()
@@ -562,28 +964,42 @@ impl IceContact {
             .into_par_iter()
             .filter(|&i| mover(i as usize))
             .collect();
+        // Cells at least `reach` wide, over all but the outermost particles (memory bounded
+        // however far fragments fly); kept for the fast particles' searches until the next one.
+        let grid = rebuild_grid(pos, reach);
         if !movers.is_empty() {
-            // Cells at least `reach` wide; at most ~2 cells per particle, so memory stays
-            // bounded when fragments fly far (larger cells stay correct, only slower).
-            let grid = CellGrid::build_bounded(
-                n,
-                |i| [pos[0][i] as f64, pos[1][i] as f64, pos[2][i] as f64],
-                reach,
-                2 * n + 1024,
-            );
-            let found: Vec<(u32, u32)> = movers
+            // Positions and mover flags in the grid's (cell) order: the search reads three
+            // contiguous cells per row instead of scattered particles.
+            let slot: Vec<([Real; 3], bool)> = grid
+                .ids
+                .par_iter()
+                .map(|&j| {
+                    let j = j as usize;
+                    ([pos[0][j], pos[1][j], pos[2][j]], mover(j))
+                })
+                .collect();
+            let found: Vec<u64> = movers
                 .par_chunks(512)
                 .map(|chunk| {
                     let mut out = Vec::new();
                     for &i in chunk {
                         let i = i as usize;
-                        let p = [pos[0][i] as f64, pos[1][i] as f64, pos[2][i] as f64];
-                        grid.for_neighbours(p, |j| {
-                            if j == i || (j < i && mover(j)) || !close(i, j) {
-                                return;
-                            }
-                            if body.bond_between(i, j).is_none() {
-                                out.push((i as u32, j as u32));
+                        let pi = [pos[0][i], pos[1][i], pos[2][i]];
+                        let p = [pi[0] as f64, pi[1] as f64, pi[2] as f64];
+                        grid.for_neighbour_slots(p, |slots| {
+                            for s in slots {
+                                let (q, moves) = slot[s];
+                                let j = grid.ids[s] as usize;
+                                if j == i || (j < i && moves) {
+                                    continue;
+                                }
+                                let d = [pi[0] - q[0], pi[1] - q[1], pi[2] - q[2]];
+                                if d[0] * d[0] + d[1] * d[1] + d[2] * d[2] >= reach2 {
+                                    continue;
+                                }
+                                if body.bond_between(i, j).is_none() {
+                                    out.push(pair_key(i as u32, j as u32));
+                                }
                             }
                         });
                     }
@@ -591,9 +1007,15 @@ impl IceContact {
                 })
                 .collect::<Vec<_>>()
                 .concat();
-            list.extend(found);
+            keys.extend(found);
         }
+        keys.par_sort_unstable();
+        let list: Vec<(u32, u32)> = keys
+            .iter()
+            .map(|&k| ((k >> 32) as u32, (k & 0xffff_ffff) as u32))
+            .collect();
         self.list = list;
+        self.grid = Some(grid);
         self.broken_seen = body.broken_pairs.len();
         for k in 0..3 {
             self.built_at[k].copy_from_slice(&pos[k]);

@@ -5,7 +5,7 @@ use crate::analysis;
 use crate::bodies::{Geometry, RigidBody, Shape};
 use crate::bonds::{PdBody, Real};
 use crate::checkpoint::{self, CheckpointError, Decoder, Encoder};
-use crate::contact::{self, IceContact, StructureParticles};
+use crate::contact::{self, IceContact, StructureContact, StructureParticles};
 use crate::empirical::{lindqvist, LindqvistInput};
 use crate::forces;
 use crate::integrator::{self, Boundary, BoundaryGroups};
@@ -27,6 +27,8 @@ pub struct Simulation {
     pub bc: BoundaryGroups,
     pub structure: RigidBody,
     pub structure_particles: StructureParticles,
+    /// Per-particle distance bounds of the exact-surface contact (derived state).
+    pub structure_contact: StructureContact,
     pub ice_contact: IceContact,
     /// Reference positions of the ice particles (m).
     pub xref: [Vec<Real>; 3],
@@ -216,6 +218,7 @@ impl Simulation {
             // Resolved, so scenario.resolved.toml records the critical stretches in use.
             scenario: s.resolved(),
             ice_contact: IceContact::new(n),
+            structure_contact: StructureContact::new(n),
             ice,
             bc,
             structure,
@@ -298,12 +301,14 @@ impl Simulation {
     pub fn contact_forces(&mut self) -> (Instant, Instant) {
         let dt = self.dt;
         let origin = self.structure.origin_at(self.time);
-        self.load = contact::structure_ice_with(
+        self.load = self.structure_contact.apply(
             &mut self.ice,
             &self.pos,
             &self.structure_particles,
             Some(&self.structure.shape),
             origin,
+            self.time,
+            self.structure.velocity.length(),
             contact::Sliding {
                 velocity: self.structure.velocity,
                 dt,
@@ -426,6 +431,14 @@ pub struct RunProgress {
     pub fastest_particle: usize,
     /// Step of the latest checkpoint, if any.
     pub checkpoint_step: Option<u64>,
+    /// Wall time spent in each part of the step so far (whole run, across resumes).
+    pub timings: StepTimings,
+    /// Ice–ice contact: pairs in contact now, candidate pairs in the Verlet list, rebuilds so far.
+    pub ice_contact_pairs: usize,
+    pub ice_contact_candidates: usize,
+    pub ice_contact_rebuilds: u64,
+    /// Ice particles evaluated against the structure's surface at the last step.
+    pub structure_candidates: usize,
 }
 
 /// Name of the checkpoint file in a run directory.
@@ -1036,6 +1049,11 @@ pub fn run_with(
                     broken: sim.ice.bonds_broken(),
                     wall_per_step_s: t0.elapsed().as_secs_f64()
                         / (sim.step - start_step).max(1) as f64,
+                    timings: sim.timings,
+                    ice_contact_pairs: sim.ice_contact.pairs,
+                    ice_contact_candidates: sim.ice_contact.candidates(),
+                    ice_contact_rebuilds: sim.ice_contact.rebuilds,
+                    structure_candidates: sim.structure_contact.evaluated,
                 });
             }
         }

@@ -1,6 +1,7 @@
 //! Ice–ice contact: the Verlet-list search against a brute-force evaluation over all pairs,
 //! while particles drift (list reuse between rebuilds), bonds break between rebuilds, and
-//! some particles are displaced by more than a horizon (pairs that were never bonded).
+//! some particles are displaced by more than a horizon (pairs that were never bonded) and fly
+//! fast enough to be searched on their own between rebuilds.
 
 use icepd::bonds::{PdBody, Real, SurfaceCorrection};
 use icepd::contact::{ContactParams, IceContact};
@@ -73,6 +74,7 @@ fn verlet_list_contact_matches_brute_force_over_all_pairs() {
     let mut contact = IceContact::new(n);
     let mut total_pairs = 0;
     let mut rebuilds_seen = 0;
+    let mut fast_steps = 0;
     for step in 0..60 {
         // Drift: everyone jitters by up to 0.004 dx per step; thrown particles fly along +x
         // at 0.06 dx per step, so the list is rebuilt often and reused in between.
@@ -84,6 +86,13 @@ fn verlet_list_contact_matches_brute_force_over_all_pairs() {
         for &i in &thrown {
             body.u[0][i] += (0.06 * DX) as Real;
             body.u[2][i] = (0.5 * DX * (step as f64 * 0.3).sin()) as Real;
+        }
+        if step % 20 == 19 {
+            // The whole sheet drifts by more than half the skin: more particles than the
+            // fast path takes, so the list is rebuilt.
+            for i in 0..n {
+                body.u[1][i] += (0.3 * DX) as Real;
+            }
         }
         if step == 30 {
             // Bonds that break between rebuilds must be picked up at once.
@@ -115,11 +124,61 @@ fn verlet_list_contact_matches_brute_force_over_all_pairs() {
             }
         }
         rebuilds_seen = contact.rebuilds;
+        if contact.fast > 0 {
+            fast_steps += 1;
+        }
     }
-    println!("{total_pairs} contact pairs over 60 steps, {rebuilds_seen} rebuilds");
+    println!(
+        "{total_pairs} contact pairs over 60 steps, {rebuilds_seen} rebuilds, {fast_steps} steps with fast particles searched on their own"
+    );
     assert!(total_pairs > 500, "the test must exercise contact");
     assert!(
-        rebuilds_seen > 5 && rebuilds_seen < 55,
+        (3..30).contains(&rebuilds_seen),
         "the list must be both rebuilt and reused ({rebuilds_seen} rebuilds)"
     );
+    assert!(
+        fast_steps > 20,
+        "the thrown particles must go through the fast path ({fast_steps} steps)"
+    );
+}
+
+/// The trimmed grid (its box set by all but the outermost points, the rest clamped into the
+/// border cells) still lists every point within one cell of a query point, for points far
+/// outside the box too: pairs of outliers close to each other, and outliers just off an edge.
+#[test]
+fn trimmed_cell_grid_finds_every_neighbour_of_outliers() {
+    use icepd::contact::CellGrid;
+    let mut rng = Lcg(7);
+    let mut pts: Vec<[f64; 3]> = (0..6000)
+        .map(|_| [3.0 * rng.next(), 3.0 * rng.next(), 0.25 * rng.next()])
+        .collect();
+    // Outliers: two close pairs 15 m below and 40 m aside, and a few just outside the edges.
+    for base in [[0.5, 0.5, -15.0], [40.0, -2.0, 0.1]] {
+        pts.push(base);
+        pts.push([base[0] + 0.05, base[1] - 0.04, base[2] + 0.03]);
+    }
+    for k in 0..6 {
+        let s = if k % 2 == 0 { 1.0 } else { -1.0 };
+        let mut p = [0.3 * rng.next(), 0.3 * rng.next(), 0.0];
+        p[k / 2] = s * (3.0 + 0.05 * (k as f64 + 1.0));
+        pts.push(p);
+    }
+    let cell = 0.1;
+    let grid = CellGrid::build_trimmed(pts.len(), |i| pts[i], cell, usize::MAX, 2e-3);
+    // The outliers did not stretch the grid: cells keep their size and the box stays small.
+    assert_eq!(grid.cell, cell);
+    assert!(grid.dims[2] < 10, "grid z cells {}", grid.dims[2]);
+    let mut checked = 0;
+    for (i, p) in pts.iter().enumerate() {
+        let mut found = Vec::new();
+        grid.for_neighbours(*p, |j| found.push(j));
+        for (j, q) in pts.iter().enumerate() {
+            let d2: f64 = (0..3).map(|k| (p[k] - q[k]).powi(2)).sum();
+            if j != i && d2 < cell * cell {
+                assert!(found.contains(&j), "point {i} misses neighbour {j}");
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 1000, "{checked} neighbour pairs checked");
 }

@@ -273,20 +273,20 @@ impl Geometry for ShipBow {
     }
 
     fn outward_normal(&self, p: DVec3) -> DVec3 {
+        self.distance_and_normal(p).1
+    }
+
+    fn distance_and_normal(&self, p: DVec3) -> (f64, DVec3) {
         let port = p.y < 0.0;
         let q = DVec3::new(p.x, p.y.abs(), p.z);
         let (d, foot, face) = self.closest_boundary(q);
+        let sign = if self.contains(q) { -1.0 } else { 1.0 };
         let n = if d > 1e-9 * (1.0 + self.l) {
-            let sign = if self.contains(q) { -1.0 } else { 1.0 };
             (q - foot) * (sign / d)
         } else {
             self.face_normal(face)
         };
-        if port {
-            reflect_y(n)
-        } else {
-            n
-        }
+        (sign * d, if port { reflect_y(n) } else { n })
     }
 
     /// Particles on the side shell (both sides, the stem line included) and on the flat bottom;

@@ -37,6 +37,11 @@ pub trait Geometry {
     /// Unit outward normal: the gradient of the signed distance (on the surface, the face's
     /// normal; off it, the direction away from the nearest surface point).
     fn outward_normal(&self, p: DVec3) -> DVec3;
+    /// `(signed_distance(p), outward_normal(p))`, from one closest-point search where the
+    /// shape can share it (the same numbers as the two calls).
+    fn distance_and_normal(&self, p: DVec3) -> (f64, DVec3) {
+        (self.signed_distance(p), self.outward_normal(p))
+    }
     /// Points on the surface at roughly uniform spacing (nearest neighbour ≈ `spacing`, never
     /// below 0.5·`spacing`), in a deterministic order.
     /// Panics unless `spacing` is positive and finite.
@@ -71,6 +76,9 @@ impl Geometry for Shape {
     }
     fn outward_normal(&self, p: DVec3) -> DVec3 {
         self.geometry().outward_normal(p)
+    }
+    fn distance_and_normal(&self, p: DVec3) -> (f64, DVec3) {
+        self.geometry().distance_and_normal(p)
     }
     fn surface_points(&self, spacing: f64) -> Vec<DVec3> {
         self.geometry().surface_points(spacing)

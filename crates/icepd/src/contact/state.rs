@@ -35,6 +35,9 @@ impl IceContact {
             return Err(CheckpointError::Corrupt("contact pair list".into()));
         }
         self.list = flat.chunks_exact(2).map(|p| (p[0], p[1])).collect();
+        // Derived from the body's broken pairs: sorted again at the next rebuild.
+        self.broken_sorted.clear();
+        self.grid = None;
         Ok(())
     }
 }
