@@ -27,7 +27,14 @@ pub struct SweepArgs {
     /// Accept a time step above the stable limit.
     #[arg(long)]
     pub force: bool,
+    /// Set a scenario key for every case, on top of the sweep file's [set] (repeatable), e.g.
+    /// `--set ice.layers=2` for a quick coarse pass. VALUE is TOML (a number, true, "text");
+    /// a bare word is taken as a string.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
 }
+
+
 
 fn map_err(e: SweepError) -> anyhow::Error {
     if e.is_input() {
@@ -38,7 +45,12 @@ fn map_err(e: SweepError) -> anyhow::Error {
 }
 
 pub fn run(a: &SweepArgs) -> Result<()> {
-    let sw = Sweep::load(&a.sweep).map_err(map_err)?;
+    let extra = a
+        .set
+        .iter()
+        .map(|s| sweep::parse_setting(s).map_err(input_error))
+        .collect::<Result<Vec<_>>>()?;
+    let sw = Sweep::load_with(&a.sweep, &extra).map_err(map_err)?;
     let out = a.out.clone().unwrap_or_else(|| default_out(&a.sweep));
     if a.check {
         return check(&sw, &out, a);

@@ -185,6 +185,24 @@ pub fn remove_path(root: &mut Table, path: &str) -> Option<Value> {
     t.remove(*last)
 }
 
+/// `KEY=VALUE` (the command line's `--set`): the value read as TOML (a number, a boolean, a
+/// quoted string, an array), a bare word as a string.
+pub fn parse_setting(arg: &str) -> Result<(String, Value), String> {
+    let Some((key, value)) = arg.split_once('=') else {
+        return Err(format!(
+            "--set {arg}: expected KEY=VALUE, e.g. --set ice.layers=2"
+        ));
+    };
+    let (key, value) = (key.trim(), value.trim());
+    split_path(key).map_err(|e| format!("--set {arg}: {e}"))?;
+    let parsed = format!("v = {value}")
+        .parse::<Table>()
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| Value::String(value.to_string()));
+    Ok((key.to_string(), parsed))
+}
+
 fn split_path(path: &str) -> Result<Vec<&str>, String> {
     let segs: Vec<&str> = path.split('.').collect();
     if segs.iter().any(|s| s.is_empty()) {
@@ -329,15 +347,22 @@ pub struct Sweep {
 impl Sweep {
     /// Reads a sweep file and its base scenario and builds every case.
     pub fn load(path: &Path) -> Result<Sweep, SweepError> {
+        Sweep::load_with(path, &[])
+    }
+
+    /// [`Sweep::load`] with extra `(key path, value)` settings for every case on top of the
+    /// file's `[set]` (the command line's `--set`, e.g. a coarser lattice for a quick pass).
+    /// A key the sweep varies is refused: the cases would override it.
+    pub fn load_with(path: &Path, extra: &[(String, Value)]) -> Result<Sweep, SweepError> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| input(format!("cannot read sweep file {}: {e}", path.display())))?;
-        Sweep::parse(path, &text).map_err(|e| match e {
+        Sweep::parse(path, &text, extra).map_err(|e| match e {
             SweepError::Input(m) => input(format!("{}: {m}", path.display())),
             other => other,
         })
     }
 
-    fn parse(path: &Path, text: &str) -> Result<Sweep, SweepError> {
+    fn parse(path: &Path, text: &str, extra: &[(String, Value)]) -> Result<Sweep, SweepError> {
         let doc: Table = text.parse().map_err(|e: toml::de::Error| {
             let line = e
                 .span()
@@ -410,11 +435,16 @@ impl Sweep {
             }
         }
 
-        let set = match doc.get("set") {
+        let mut set = match doc.get("set") {
             None => Vec::new(),
             Some(Value::Table(t)) => flatten_unique("[set]", t)?,
             Some(v) => return Err(input(format!("set = {v}: must be a table"))),
         };
+        for (k, v) in extra {
+            split_path(k).map_err(|e| input(format!("--set {k}: {e}")))?;
+            set.retain(|(k2, _)| k2 != k);
+            set.push((k.clone(), v.clone()));
+        }
 
         let (mut drafts, varied) =
             match (doc.get("vary"), doc.get("case")) {
@@ -435,6 +465,15 @@ impl Sweep {
                     )))
                 }
             };
+        for (k, _) in extra {
+            let overridden = varied.iter().any(|v| v == k)
+                || drafts.iter().any(|d| d.overrides.iter().any(|(k2, _)| k2 == k));
+            if overridden {
+                return Err(input(format!(
+                    "--set {k}: the sweep sets this key per case, so it cannot be set for all of them"
+                )));
+            }
+        }
         let (reference_label, mut reference_quantities) =
             parse_reference(doc.get("reference"), &mut drafts)?;
         for d in &drafts {
@@ -1915,6 +1954,25 @@ fn read_history(path: &Path) -> Option<(Vec<f64>, Vec<f64>)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn command_line_settings() {
+        assert_eq!(
+            parse_setting("ice.layers=2").unwrap(),
+            ("ice.layers".to_string(), Value::Integer(2))
+        );
+        assert_eq!(
+            parse_setting(" run.vtk = false ").unwrap().1,
+            Value::Boolean(false)
+        );
+        assert_eq!(
+            parse_setting("contact.structure_model=surface").unwrap().1,
+            Value::String("surface".into())
+        );
+        assert!(parse_setting("ice.layers").is_err());
+        assert!(parse_setting("=2").is_err());
+        assert!(parse_setting("ice..layers=2").is_err());
+    }
 
     #[test]
     fn set_get_remove_paths() {
