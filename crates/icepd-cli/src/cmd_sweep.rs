@@ -34,8 +34,6 @@ pub struct SweepArgs {
     pub set: Vec<String>,
 }
 
-
-
 fn map_err(e: SweepError) -> anyhow::Error {
     if e.is_input() {
         input_error(e.to_string())

@@ -36,6 +36,21 @@ pub struct ContactParams {
     /// How the structure repels the ice: its surface particles (the paper) or its exact
     /// surface (the continuum limit of the same wall, a conservative force field).
     pub structure_model: StructureModel,
+    /// Exact surface only: the wall pushes an ice particle away no faster than this speed
+    /// relative to the structure (m/s), a rebound limit (ice on steel rebounds little). The
+    /// wall zone stores F₀R/2 ≈ 2.4·10⁵ J/kg at d = 0 (at any dx); ice compacted into it and
+    /// released would leave at ~700 m/s, ~1,400 m/s from inside (the blow-ups of
+    /// `tests/regression_hull_expulsion.rs`). Approach and static support are unchanged.
+    /// Not written to resolved scenarios while at its default.
+    #[serde(skip_serializing_if = "is_default_exit_speed")]
+    pub exit_speed_m_s: f64,
+}
+
+/// Default of [`ContactParams::exit_speed_m_s`] (m/s).
+pub const DEFAULT_EXIT_SPEED_M_S: f64 = 1.0;
+
+fn is_default_exit_speed(v: &f64) -> bool {
+    *v == DEFAULT_EXIT_SPEED_M_S
 }
 
 /// The structure side of structure–ice contact.
@@ -66,6 +81,7 @@ impl Default for ContactParams {
             crushing_pressure_pa: 0.0,
             friction: 0.0,
             structure_model: StructureModel::Surface,
+            exit_speed_m_s: DEFAULT_EXIT_SPEED_M_S,
         }
     }
 }
@@ -415,6 +431,7 @@ pub fn structure_ice_with(
     let vi = body.lattice.volume();
     // Force density cap: p_c · dx² / V_i.
     let cap = params.crushing_pressure_pa / dx;
+    let exit = params.exit_speed_m_s;
     let grid = &structure.grid;
     let pts = &structure.points;
     let nrm = &structure.normals;
@@ -443,7 +460,9 @@ pub fn structure_ice_with(
                 if let Some(shape) = surface {
                     let (d, n) = shape.distance_and_normal(pv);
                     if d < range {
-                        f = n * surface_wall_force(c_sh, dx, range, d);
+                        let wall = surface_wall_force(c_sh, dx, range, d);
+                        let other = DVec3::new(fx[l] as f64, fy[l] as f64, fz[l] as f64);
+                        f = n * exit_limited(wall, n, i, other, vel, sliding, rho, exit);
                     }
                 } else {
                     grid.for_neighbours(p, |k| {
@@ -553,6 +572,7 @@ impl StructureContact {
         let range = 2.0 * params.radius_factor * dx;
         let vi = body.lattice.volume();
         let cap = params.crushing_pressure_pa / dx;
+        let exit = params.exit_speed_m_s;
         // Rounding of f32 positions (~1e-6 m) and of the sums below.
         let slack = 1e-3 * dx + 1e-5;
         let grid = &structure.grid;
@@ -623,7 +643,9 @@ impl StructureContact {
                     if d >= range {
                         continue;
                     }
-                    let f = n * surface_wall_force(c_sh, dx, range, d);
+                    let wall = surface_wall_force(c_sh, dx, range, d);
+                    let other = DVec3::new(fx[l] as f64, fy[l] as f64, fz[l] as f64);
+                    let f = n * exit_limited(wall, n, i, other, vel, sliding, rho, exit);
                     let f = cap_and_friction(f, i, vel, sliding, cap, mu, rho);
                     if f != DVec3::ZERO {
                         fx[l] += f.x as Real;
@@ -647,6 +669,28 @@ impl StructureContact {
         }
         total
     }
+}
+
+/// The exact-surface wall force density `wall` on ice particle `i` along the outward normal
+/// `n`, limited so that this step never leaves the particle receding from the structure faster
+/// than `exit` (m/s, [`ContactParams::exit_speed_m_s`]) along `n`, counting the force density
+/// `other` it already has (bonds, gravity, buoyancy). Approaching, or held against the hull
+/// by the ice behind it, it meets the full force; what the limit removes is the rebound.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn exit_limited(
+    wall: f64,
+    n: DVec3,
+    i: usize,
+    other: DVec3,
+    vel: &crate::bonds::Field3,
+    sliding: Sliding,
+    rho: f64,
+    exit: f64,
+) -> f64 {
+    let v = DVec3::new(vel[0][i] as f64, vel[1][i] as f64, vel[2][i] as f64) - sliding.velocity;
+    let room = rho * (exit - v.dot(n)) / sliding.dt - other.dot(n);
+    wall.min(room.max(0.0))
 }
 
 /// The crushing cap (force density at most `cap`, 0 = none) and Coulomb friction μ against

@@ -658,6 +658,7 @@ impl Scenario {
                 "must be in [0, 2]",
             ));
         }
+        pos("contact.exit_speed_m_s", c.exit_speed_m_s)?;
         let r = &self.run;
         pos("run.duration_s", r.duration_s)?;
         if !(r.checkpoint_every_min.is_finite() && r.checkpoint_every_min >= 0.0) {

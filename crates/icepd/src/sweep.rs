@@ -467,7 +467,9 @@ impl Sweep {
             };
         for (k, _) in extra {
             let overridden = varied.iter().any(|v| v == k)
-                || drafts.iter().any(|d| d.overrides.iter().any(|(k2, _)| k2 == k));
+                || drafts
+                    .iter()
+                    .any(|d| d.overrides.iter().any(|(k2, _)| k2 == k));
             if overridden {
                 return Err(input(format!(
                     "--set {k}: the sweep sets this key per case, so it cannot be set for all of them"
