@@ -296,10 +296,19 @@ impl Simulation {
         self.load
     }
 
-    /// Adds the structure–ice (Eq. 10–11, sets `self.load`) and ice–ice contact forces at the
-    /// current positions; returns the instants after each.
+    /// Adds the ice–ice and the structure–ice (Eq. 10–11, sets `self.load`) contact forces at
+    /// the current positions; returns the instants after each (structure, then ice–ice, as the
+    /// timings count them). Ice–ice first: the hull's rebound limit
+    /// (`contact.exit_speed_m_s`) counts every other force on a particle, so that ice pressed
+    /// against the hull by the rubble behind it is held by the full wall force.
     pub fn contact_forces(&mut self) -> (Instant, Instant) {
         let dt = self.dt;
+        let t_start = Instant::now();
+        if self.scenario.contact.ice_ice {
+            self.ice_contact
+                .apply(&mut self.ice, &self.pos, &self.scenario.contact);
+        }
+        let t_ice = Instant::now();
         let origin = self.structure.origin_at(self.time);
         self.load = self.structure_contact.apply(
             &mut self.ice,
@@ -315,13 +324,10 @@ impl Simulation {
             },
             &self.scenario.contact,
         );
-        let t4 = Instant::now();
-        if self.scenario.contact.ice_ice {
-            self.ice_contact
-                .apply(&mut self.ice, &self.pos, &self.scenario.contact);
-        }
-        let t5 = Instant::now();
-        (t4, t5)
+        let t_end = Instant::now();
+        // (t4, t5) with t4 − t3 the structure's share and t5 − t4 the ice–ice share.
+        let structure = t_end - t_ice;
+        (t_start + structure, t_end)
     }
 
     /// Lindqvist's resistance for this scenario's ship, ice and speed (no submersion term).

@@ -48,8 +48,11 @@ fn rig() -> Rig {
 fn force(r: &mut Rig, p: DVec3, model: StructureModel) -> DVec3 {
     r.body.force.fill(0.0);
     let pos = [vec![p.x as Real], vec![p.y as Real], vec![p.z as Real]];
+    // The force field itself: no rebound limit (a particle at rest here, with no other force,
+    // would otherwise get only the push that takes it to the exit speed in one step).
     let params = ContactParams {
         structure_model: model,
+        exit_speed_m_s: 1e12,
         ..ContactParams::default()
     };
     let still = Sliding {
