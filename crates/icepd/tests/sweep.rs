@@ -511,3 +511,30 @@ fn strengths_give_critical_stretches() {
         "0.25 exceeds 0.1: {e}"
     );
 }
+
+/// `--set` (Sweep::load_with): a setting for every case on top of the file's [set], replacing
+/// a key the file sets, refused for a key the sweep varies, and recorded in the table's header.
+#[test]
+fn command_line_settings_apply_to_every_case() {
+    let d = scratch("cli-set");
+    let (p, s) = sweep_file(&d, "two", TWO_THICKNESSES);
+    s.unwrap();
+    let extra = vec![
+        sweep::parse_setting("ice.layers=2").unwrap(),
+        sweep::parse_setting("run.duration_s=0.05").unwrap(),
+    ];
+    let s = Sweep::load_with(&p, &extra).unwrap();
+    for c in &s.cases {
+        assert_eq!(c.scenario.ice.layers, 2);
+        assert_eq!(c.scenario.run.duration_s, 0.05);
+    }
+    assert_eq!(s.cases[1].scenario.ice.thickness_m, 0.8);
+    let md = sweep::md_text(&s, &[], &[], &[]);
+    assert!(md.contains("`ice.layers = 2`"), "{md}");
+    let varied = vec![sweep::parse_setting("ice.thickness_m=1.0").unwrap()];
+    let e = Sweep::load_with(&p, &varied).unwrap_err().to_string();
+    assert!(e.contains("ice.thickness_m"), "{e}");
+    let bad = vec![sweep::parse_setting("ice.layerz=2").unwrap()];
+    let e = Sweep::load_with(&p, &bad).unwrap_err().to_string();
+    assert!(e.contains("layerz"), "{e}");
+}
