@@ -476,14 +476,7 @@ pub fn structure_ice_with(
                     });
                 }
                 let f = cap_and_friction(f, i, vel, sliding, cap, mu, rho);
-                if f != DVec3::ZERO {
-                    fx[l] += f.x as Real;
-                    fy[l] += f.y as Real;
-                    fz[l] += f.z as Real;
-                    load[0] -= f.x * vi;
-                    load[1] -= f.y * vi;
-                    load[2] -= f.z * vi;
-                }
+                apply_wall_force(f, vi, [&mut fx[l], &mut fy[l], &mut fz[l]], &mut load);
             }
             load
         })
@@ -647,14 +640,7 @@ impl StructureContact {
                     let other = DVec3::new(fx[l] as f64, fy[l] as f64, fz[l] as f64);
                     let f = n * exit_limited(wall, n, i, other, vel, sliding, rho, exit);
                     let f = cap_and_friction(f, i, vel, sliding, cap, mu, rho);
-                    if f != DVec3::ZERO {
-                        fx[l] += f.x as Real;
-                        fy[l] += f.y as Real;
-                        fz[l] += f.z as Real;
-                        load[0] -= f.x * vi;
-                        load[1] -= f.y * vi;
-                        load[2] -= f.z * vi;
-                    }
+                    apply_wall_force(f, vi, [&mut fx[l], &mut fy[l], &mut fz[l]], &mut load);
                 }
                 (load, evaluated)
             })
@@ -691,6 +677,19 @@ fn exit_limited(
     let v = DVec3::new(vel[0][i] as f64, vel[1][i] as f64, vel[2][i] as f64) - sliding.velocity;
     let room = rho * (exit - v.dot(n)) / sliding.dt - other.dot(n);
     wall.min(room.max(0.0))
+}
+
+/// Adds the wall force density `f` to one ice particle's force and −f·V_i to the load (Eq. 11).
+#[inline]
+fn apply_wall_force(f: DVec3, vi: f64, force: [&mut Real; 3], load: &mut [f64; 3]) {
+    if f != DVec3::ZERO {
+        *force[0] += f.x as Real;
+        *force[1] += f.y as Real;
+        *force[2] += f.z as Real;
+        load[0] -= f.x * vi;
+        load[1] -= f.y * vi;
+        load[2] -= f.z * vi;
+    }
 }
 
 /// The crushing cap (force density at most `cap`, 0 = none) and Coulomb friction μ against

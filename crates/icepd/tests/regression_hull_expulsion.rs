@@ -18,10 +18,8 @@ use icepd::material::Pmb;
 
 const DX: f64 = 0.125;
 
-/// Releases one ice particle at rest 1.5 dx inside the wall of a cylinder of radius 2 m (the
-/// wall acts within ~2 dx of its surface particles) and integrates it (symplectic Euler, the
-/// wall force alone) until it is out of range; returns its speed.
-fn exit_speed(params: &ContactParams) -> f64 {
+/// A cylinder of radius 2 m with its surface particles, and a one-particle ice body.
+fn rig() -> (Shape, StructureParticles, PdBody) {
     let shape = Shape::VerticalCylinder(
         VerticalCylinder::new(&VerticalCylinderConfig {
             radius_m: 2.0,
@@ -34,12 +32,20 @@ fn exit_speed(params: &ContactParams) -> f64 {
     let pts = shape.surface_points(s);
     let nrm: Vec<DVec3> = pts.iter().map(|p| shape.outward_normal(*p)).collect();
     let sp = StructureParticles::new(pts, nrm, s * s * DX, DX);
-    let mut body = PdBody::new(
+    let body = PdBody::new(
         Lattice::new([1, 1, 1], DX, [0.0; 3]),
         Pmb::paper_ice(3.015 * DX),
         PartialVolume::Off,
         SurfaceCorrection::Off,
     );
+    (shape, sp, body)
+}
+
+/// Releases one ice particle at rest 1.5 dx inside the wall of a cylinder of radius 2 m (the
+/// wall acts within ~2 dx of its surface particles) and integrates it (symplectic Euler, the
+/// wall force alone) until it is out of range; returns its speed.
+fn exit_speed(params: &ContactParams) -> f64 {
+    let (shape, sp, mut body) = rig();
     let rho = body.pmb.density;
     let dt = 5e-5;
     let (lo, hi) = shape.bounding_box();
@@ -104,24 +110,7 @@ fn a_particle_inside_the_hull_leaves_at_the_exit_speed() {
 #[test]
 fn the_wall_still_holds_a_pressed_particle_and_stops_an_incoming_one() {
     use icepd::contact::surface_wall_force;
-    let shape = Shape::VerticalCylinder(
-        VerticalCylinder::new(&VerticalCylinderConfig {
-            radius_m: 2.0,
-            height_m: 4.0,
-            waterline_z_m: None,
-        })
-        .unwrap(),
-    );
-    let s = 0.5 * DX;
-    let pts = shape.surface_points(s);
-    let nrm: Vec<DVec3> = pts.iter().map(|p| shape.outward_normal(*p)).collect();
-    let sp = StructureParticles::new(pts, nrm, s * s * DX, DX);
-    let mut body = PdBody::new(
-        Lattice::new([1, 1, 1], DX, [0.0; 3]),
-        Pmb::paper_ice(3.015 * DX),
-        PartialVolume::Off,
-        SurfaceCorrection::Off,
-    );
+    let (shape, sp, mut body) = rig();
     let rho = body.pmb.density;
     let params = ContactParams::default();
     let c_sh = params.stiffness_factor * body.micro_modulus;
