@@ -527,11 +527,6 @@ impl StructureContact {
         }
     }
 
-    /// Forgets every bound (the next step measures every particle near the structure).
-    pub fn reset(&mut self) {
-        self.anchors.fill(UNANCHORED);
-    }
-
     /// [`structure_ice_with`] for a structure moving at `speed` (m/s) at `time`; the
     /// particle-wall model (or no shape) takes the plain path.
     #[allow(clippy::too_many_arguments)]
