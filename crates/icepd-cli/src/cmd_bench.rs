@@ -53,6 +53,11 @@ pub struct BenchArgs {
     /// Bond kernel (auto: AVX-512 where the CPU has it).
     #[arg(long, value_enum, default_value_t = KernelChoice::Auto)]
     pub kernel: KernelChoice,
+    /// `--case ship|contact`: start from the checkpoint of the run in this folder (its
+    /// `checkpoint.bin` and `scenario.resolved.toml`, left unchanged) instead of the paper's
+    /// 5.1 case at first contact: the late steps of a run, with the ice broken.
+    #[arg(long, value_name = "DIR")]
+    pub from: Option<std::path::PathBuf>,
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
@@ -161,6 +166,9 @@ fn plate(a: &BenchArgs) -> Result<serde_json::Value> {
 }
 
 fn ship(a: &BenchArgs, contact_only: bool) -> Result<serde_json::Value> {
+    if let Some(dir) = &a.from {
+        return ship_from(a, dir, contact_only);
+    }
     let (mut s, _) = crate::cmd_run::load(Some(std::path::Path::new(
         "scenarios/paper-5.1-level-ice.toml",
     )))
@@ -194,17 +202,79 @@ fn ship(a: &BenchArgs, contact_only: bool) -> Result<serde_json::Value> {
         }
     }
     let secs = t.elapsed().as_secs_f64();
-    Ok(serde_json::json!({
+    Ok(ship_json(&sim, kernel, bonds, a.steps, secs, contact_only))
+}
+
+/// `--case ship|contact --from DIR`: steps on from a run's checkpoint, in memory (the run's
+/// folder is only read).
+fn ship_from(
+    a: &BenchArgs,
+    dir: &std::path::Path,
+    contact_only: bool,
+) -> Result<serde_json::Value> {
+    if !dir.join("checkpoint.bin").is_file() {
+        return Err(input_error(format!(
+            "--from {}: no checkpoint.bin there (a run interrupted with a checkpoint is needed)",
+            dir.display()
+        )));
+    }
+    // The checkpoint must match its scenario exactly; this loop writes no outputs anyway.
+    let (s, _) = crate::cmd_run::load(Some(&dir.join("scenario.resolved.toml")))?;
+    let mut sim = icepd::sim::load_checkpoint(dir, &s).map_err(|e| input_error(e.to_string()))?;
+    let kernel = select_kernel(&mut sim.ice, a.kernel)?;
+    sim.timings = Default::default();
+    let rebuilds0 = sim.ice_contact.rebuilds;
+    let bonds = 2 * sim.ice.bond_count_initial();
+    let t = Instant::now();
+    for _ in 0..a.steps {
+        if contact_only {
+            sim.contact_forces();
+        } else {
+            sim.step();
+        }
+    }
+    let secs = t.elapsed().as_secs_f64();
+    let mut out = ship_json(&sim, kernel, bonds, a.steps, secs, contact_only);
+    out["from"] = serde_json::json!(dir.display().to_string());
+    out["t_s"] = serde_json::json!(sim.time);
+    out["broken_bonds"] = serde_json::json!(sim.ice.bonds_broken());
+    out["ice_contact_pairs"] = serde_json::json!(sim.ice_contact.pairs);
+    out["ice_contact_candidates"] = serde_json::json!(sim.ice_contact.candidates());
+    out["ice_contact_fast"] = serde_json::json!(sim.ice_contact.fast);
+    out["ice_contact_rebuilds"] = serde_json::json!(sim.ice_contact.rebuilds - rebuilds0);
+    out["ice_contact_rebuild_ms_per_step"] =
+        serde_json::json!(1e3 * sim.ice_contact.rebuild_s / a.steps as f64);
+    Ok(out)
+}
+
+fn ship_json(
+    sim: &icepd::sim::Simulation,
+    kernel: &str,
+    bonds: u64,
+    steps: u64,
+    secs: f64,
+    contact_only: bool,
+) -> serde_json::Value {
+    let per_step = |v: f64| 1e3 * v / steps as f64;
+    let t = &sim.timings;
+    serde_json::json!({
         "case": if contact_only { "contact" } else { "ship" },
         "kernel": kernel,
         "particles": sim.ice.len(),
         "bonds": bonds,
-        "steps": a.steps,
+        "steps": steps,
         "threads": rayon::current_num_threads(),
-        "ms_per_step": 1e3 * secs / a.steps as f64,
-        "bond_evals_per_s": bonds as f64 * a.steps as f64 / secs,
+        "ms_per_step": 1e3 * secs / steps as f64,
+        "bond_evals_per_s": bonds as f64 * steps as f64 / secs,
         "timings": sim.timings,
+        "ms_per_step_split": {
+            "integrate": per_step(t.integrate_s),
+            "bonds": per_step(t.bonds_s),
+            "body_forces": per_step(t.body_forces_s),
+            "structure_contact": per_step(t.structure_contact_s),
+            "ice_contact": per_step(t.ice_contact_s),
+        },
         "peak_rss_bytes": peak_rss_bytes(),
         "dt_s": sim.dt,
-    }))
+    })
 }

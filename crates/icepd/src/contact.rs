@@ -490,20 +490,19 @@ pub fn structure_ice_with(
     total
 }
 
-/// Where one ice particle was last measured against the structure: its position, the time,
-/// and how far (m) the particle and the structure together may move before it can be within
-/// the contact range (≤ 0: measure it every step).
+/// Where one ice particle was last measured against the structure, and how far it may move
+/// before it can be within the contact range: while its displacement since then is at most
+/// `reach` − (the structure's travel since the start), it is not (reach = the margin found
+/// then plus the structure's travel then, so the test needs no time and no square root).
 #[derive(Clone, Copy, Debug)]
 struct Anchor {
     p: [Real; 3],
-    t: f64,
-    margin: f64,
+    reach: f64,
 }
 
 const UNANCHORED: Anchor = Anchor {
     p: [0.0; 3],
-    t: 0.0,
-    margin: f64::NEG_INFINITY,
+    reach: f64::NEG_INFINITY,
 };
 
 /// Exact-surface structure–ice contact that measures an ice particle only when it can be in
@@ -569,6 +568,8 @@ impl StructureContact {
         let box_hi: [f64; 3] =
             std::array::from_fn(|k| grid.origin[k] + grid.dims[k] as f64 * grid.cell);
         const CH: usize = 2048;
+        // The structure's travel since t = 0 (prescribed, constant speed).
+        let travel = speed * time;
         let vel = &body.v;
         let [fx, fy, fz] = body.force.split_mut();
         let partial: Vec<([f64; 3], usize)> = fx
@@ -584,11 +585,10 @@ impl StructureContact {
                     let i = c * CH + l;
                     let a = &mut anchors[l];
                     let q = [pos[0][i], pos[1][i], pos[2][i]];
-                    if a.margin > 0.0 {
+                    let room = a.reach - travel;
+                    if room > 0.0 {
                         let d = [q[0] - a.p[0], q[1] - a.p[1], q[2] - a.p[2]];
-                        let moved = ((d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) as f64).sqrt()
-                            + speed * (time - a.t);
-                        if moved <= a.margin {
+                        if ((d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) as f64) <= room * room {
                             continue;
                         }
                     }
@@ -598,7 +598,6 @@ impl StructureContact {
                         q[2] as f64 - origin.z,
                     ];
                     a.p = q;
-                    a.t = time;
                     // Outside the grid's box grown by the range: culled until it moves the gap.
                     let mut gap = 0.0f64;
                     for k in 0..3 {
@@ -607,7 +606,7 @@ impl StructureContact {
                             .max(p[k] - box_hi[k] - range);
                     }
                     if gap > 0.0 {
-                        a.margin = gap - slack;
+                        a.reach = gap - slack + travel;
                         continue;
                     }
                     if !occupied[grid.cell_of(p)] {
@@ -622,12 +621,12 @@ impl StructureContact {
                                 0.0
                             };
                         }
-                        a.margin = room - slack;
+                        a.reach = room - slack + travel;
                         continue;
                     }
                     evaluated += 1;
                     let (d, n) = shape.distance_and_normal(DVec3::from_array(p));
-                    a.margin = d - range - slack;
+                    a.reach = d - range - slack + travel;
                     if d >= range {
                         continue;
                     }
@@ -753,6 +752,8 @@ fn merge_sorted(a: &[u64], b: &[u64]) -> Vec<u64> {
 pub struct IceContact {
     built_at: [Vec<Real>; 3],
     pub rebuilds: u64,
+    /// Wall time spent in rebuilds (s), since this value was created.
+    pub rebuild_s: f64,
     /// Pairs in contact at the last evaluation.
     pub pairs: usize,
     /// Candidate pairs (i, j) at the last rebuild.
@@ -769,6 +770,53 @@ pub struct IceContact {
     is_fast: Vec<bool>,
     /// Fast particles at the last evaluation (searched on their own, see `apply`).
     pub fast: usize,
+    /// `list` as each particle's partners, for the per-step gather; derived from `list`.
+    index: PairIndex,
+    /// Scratch: the current positions and fast flags (1 or 0), packed per particle.
+    packed: Vec<[Real; 4]>,
+}
+
+/// The candidate list as each particle's partners (both ends of every pair), so that each
+/// particle sums the forces of its own pairs: in parallel over particles, with no atomics and
+/// in an order fixed by the list alone (results do not depend on the thread count). Each pair
+/// is evaluated from both ends; p_i − p_j = −(p_j − p_i) exactly in floating point, so the two
+/// forces are exact opposites and Newton's third law holds pair by pair. Computing a pair twice
+/// costs less than storing its force and reading it back (the pass is memory-bound).
+#[derive(Default)]
+struct PairIndex {
+    /// Partners of particle i: `partner[start[i]..start[i + 1]]`, in list order.
+    start: Vec<u32>,
+    partner: Vec<u32>,
+    /// Length of the list this index was built for (`usize::MAX`: never built).
+    built_for: usize,
+}
+
+impl PairIndex {
+    /// Index of `list` over n particles.
+    fn new(list: &[(u32, u32)], n: usize) -> Self {
+        let mut start = vec![0u32; n + 1];
+        for &(i, j) in list {
+            start[i as usize + 1] += 1;
+            start[j as usize + 1] += 1;
+        }
+        for k in 0..n {
+            start[k + 1] += start[k];
+        }
+        let mut fill = start.clone();
+        let mut partner = vec![0u32; 2 * list.len()];
+        for &(i, j) in list {
+            for (a, b) in [(i, j), (j, i)] {
+                let at = &mut fill[a as usize];
+                partner[*at as usize] = b;
+                *at += 1;
+            }
+        }
+        PairIndex {
+            start,
+            partner,
+            built_for: list.len(),
+        }
+    }
 }
 
 /// The ice–ice search grid over the places `at`, cells at least `reach` wide.
@@ -788,6 +836,7 @@ impl IceContact {
         IceContact {
             built_at: [vec![Real::NAN; n], vec![Real::NAN; n], vec![Real::NAN; n]],
             rebuilds: 0,
+            rebuild_s: 0.0,
             pairs: 0,
             list: Vec::new(),
             broken_seen: 0,
@@ -795,6 +844,11 @@ impl IceContact {
             grid: None,
             is_fast: Vec::new(),
             fast: 0,
+            index: PairIndex {
+                built_for: usize::MAX,
+                ..PairIndex::default()
+            },
+            packed: Vec::new(),
         }
     }
 
@@ -818,34 +872,43 @@ impl IceContact {
         let range = 2.0 * params.radius_factor * dx;
         let skin = params.skin_factor * dx;
         let half2 = (0.5 * skin * 0.5 * skin) as Real;
-        let built = &self.built_at;
-        // Particles that moved more than half a skin since the last build, in index order.
+        // One pass packs the current positions per particle (a pair's far end then costs one
+        // cache line, not three) and finds the particles that moved more than half a skin
+        // since the last build ("fast", flagged 1 in the fourth lane), in index order.
         const CH: usize = 4096;
-        let fast: Vec<u32> = if self.rebuilds == 0 {
-            Vec::new()
-        } else {
-            (0..n.div_ceil(CH))
-                .into_par_iter()
-                .flat_map_iter(|c| {
-                    let r = c * CH..((c + 1) * CH).min(n);
-                    let (px, py, pz) = (&pos[0][r.clone()], &pos[1][r.clone()], &pos[2][r.clone()]);
-                    let (bx, by, bz) = (&built[0][r.clone()], &built[1][r.clone()], &built[2][r]);
-                    let mut out = Vec::new();
-                    for l in 0..px.len() {
-                        let d = [px[l] - bx[l], py[l] - by[l], pz[l] - bz[l]];
-                        // A NaN displacement (never built) counts as moved.
-                        let m2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-                        if m2 > half2 || m2.is_nan() {
-                            out.push((c * CH + l) as u32);
-                        }
+        let built = &self.built_at;
+        let first = self.rebuilds == 0;
+        self.packed.resize(n, [0.0; 4]);
+        let fast: Vec<u32> = self
+            .packed
+            .par_chunks_mut(CH)
+            .enumerate()
+            .flat_map_iter(|(c, out)| {
+                let r = c * CH..c * CH + out.len();
+                let (px, py, pz) = (&pos[0][r.clone()], &pos[1][r.clone()], &pos[2][r.clone()]);
+                let (bx, by, bz) = (&built[0][r.clone()], &built[1][r.clone()], &built[2][r]);
+                let mut moved = Vec::new();
+                for (l, q) in out.iter_mut().enumerate() {
+                    let d = [px[l] - bx[l], py[l] - by[l], pz[l] - bz[l]];
+                    // A NaN displacement (never built) counts as moved.
+                    let m2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                    let fast = !first && (m2 > half2 || m2.is_nan());
+                    if fast {
+                        moved.push((c * CH + l) as u32);
                     }
-                    out
-                })
-                .collect()
-        };
+                    *q = [px[l], py[l], pz[l], if fast { 1.0 } else { 0.0 }];
+                }
+                moved
+            })
+            .collect();
         let fast_limit = 256.max(n / 64);
-        let fast = if self.rebuilds == 0 || fast.len() > fast_limit {
+        let fast = if first || fast.len() > fast_limit {
+            let t = std::time::Instant::now();
             self.rebuild(body, pos, range, skin);
+            self.rebuild_s += t.elapsed().as_secs_f64();
+            if !fast.is_empty() {
+                self.packed.par_iter_mut().for_each(|q| q[3] = 0.0);
+            }
             Vec::new()
         } else {
             fast
@@ -856,19 +919,6 @@ impl IceContact {
         // c_sh (1 − r/R)/r · V_j = c_sh V_j (1/r − 1/R), in the lattice's precision.
         let k_sh = (c_sh * vj) as Real;
         let inv_range = (1.0 / range) as Real;
-        let pair_force = |i: usize, j: usize| -> Option<[Real; 3]> {
-            let d = [
-                pos[0][i] - pos[0][j],
-                pos[1][i] - pos[1][j],
-                pos[2][i] - pos[2][j],
-            ];
-            let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-            if r2 >= range2 || r2 == 0.0 {
-                return None;
-            }
-            let s = k_sh * (1.0 / r2.sqrt() - inv_range);
-            Some([d[0] * s, d[1] * s, d[2] * s])
-        };
         if self.is_fast.len() != n {
             self.is_fast = vec![false; n];
         }
@@ -877,15 +927,72 @@ impl IceContact {
         }
         let is_fast = &self.is_fast;
         let any_fast = !fast.is_empty();
+        let skip = |i: u32, j: u32| any_fast && (is_fast[i as usize] || is_fast[j as usize]);
+        let packed = &self.packed;
+        let pair_force = |i: usize, j: usize| -> Option<[Real; 3]> {
+            let (a, b) = (packed[i], packed[j]);
+            let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+            let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+            if r2 >= range2 || r2 == 0.0 {
+                return None;
+            }
+            let s = k_sh * (1.0 / r2.sqrt() - inv_range);
+            Some([d[0] * s, d[1] * s, d[2] * s])
+        };
+        // The list's pairs: each particle sums the forces of its partners (the list is indexed
+        // at its rebuild, or here after a resume).
+        if self.index.built_for != self.list.len() || self.index.start.len() != n + 1 {
+            self.index = PairIndex::new(&self.list, n);
+        }
+        let in_contact: usize = {
+            let index = &self.index;
+            let [bx, by, bz] = body.force.split_mut();
+            bx.par_chunks_mut(CH)
+                .zip(by.par_chunks_mut(CH))
+                .zip(bz.par_chunks_mut(CH))
+                .enumerate()
+                .map(|(c, ((bx, by), bz))| {
+                    let mut count = 0;
+                    for l in 0..bx.len() {
+                        let i = c * CH + l;
+                        let (a, b) = (index.start[i] as usize, index.start[i + 1] as usize);
+                        if a == b {
+                            continue;
+                        }
+                        let p = packed[i];
+                        let mut acc = [0.0 as Real; 3];
+                        for &j in &index.partner[a..b] {
+                            let q = packed[j as usize];
+                            let d = [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
+                            let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                            // Branch-free (about half the candidates touch, so a branch would
+                            // be mispredicted half the time): the force factor is computed for
+                            // all and selected. Pairs with a fast end are left to the fast
+                            // particles' own search.
+                            let touching = (r2 < range2) & (r2 > 0.0) & (p[3] + q[3] == 0.0);
+                            let s = k_sh * (1.0 / r2.sqrt() - inv_range);
+                            let s = if touching { s } else { 0.0 };
+                            count += (touching & (i < j as usize)) as usize;
+                            for (a, d) in acc.iter_mut().zip(d) {
+                                *a += d * s;
+                            }
+                        }
+                        bx[l] += acc[0];
+                        by[l] += acc[1];
+                        bz[l] += acc[2];
+                    }
+                    count
+                })
+                .sum()
+        };
+        // Bonds broken since the rebuild, and the fast particles' pairs: few, summed in order.
         let fresh = &body.broken_pairs[self.broken_seen.min(body.broken_pairs.len())..];
-        let mut forces: Vec<Vec<(u32, u32, [Real; 3])>> = self
-            .list
+        let mut forces: Vec<Vec<(u32, u32, [Real; 3])>> = fresh
             .par_chunks(8192)
-            .chain(fresh.par_chunks(8192))
             .map(|chunk| {
                 chunk
                     .iter()
-                    .filter(|&&(i, j)| !any_fast || !(is_fast[i as usize] || is_fast[j as usize]))
+                    .filter(|&&(i, j)| !skip(i, j))
                     .filter_map(|&(i, j)| pair_force(i as usize, j as usize).map(|f| (i, j, f)))
                     .collect()
             })
@@ -943,7 +1050,7 @@ impl IceContact {
             }
         }
         self.fast = fast.len();
-        self.pairs = forces.iter().map(|v| v.len()).sum();
+        self.pairs = in_contact + forces.iter().map(|v| v.len()).sum::<usize>();
         for (i, j, f) in forces.into_iter().flatten() {
             for k in 0..3 {
                 body.force[k][i as usize] += f[k];
@@ -1052,6 +1159,7 @@ impl IceContact {
             .iter()
             .map(|&k| ((k >> 32) as u32, (k & 0xffff_ffff) as u32))
             .collect();
+        self.index = PairIndex::new(&list, n);
         self.list = list;
         self.grid = Some(grid);
         self.broken_seen = body.broken_pairs.len();

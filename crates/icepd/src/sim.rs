@@ -663,6 +663,15 @@ fn write_checkpoint(dir: &Path, sim: &Simulation, st: &LoopState) -> Result<u64,
     Ok(n)
 }
 
+/// The simulation saved in `dir/checkpoint.bin` by a run of `scenario`, ready to step on
+/// (`icepd bench --case ship --from DIR` times the late steps of a run this way). The per-part
+/// timings are those of the run so far.
+pub fn load_checkpoint(dir: &Path, scenario: &Scenario) -> Result<Simulation, SimError> {
+    let mut sim = Simulation::new(scenario)?;
+    read_checkpoint(dir, &mut sim)?;
+    Ok(sim)
+}
+
 /// Reads `dir/checkpoint.bin` into a simulation freshly built from the same scenario.
 fn read_checkpoint(dir: &Path, sim: &mut Simulation) -> Result<LoopState, SimError> {
     let path = dir.join(CHECKPOINT_FILE);

@@ -46,16 +46,31 @@ fn brute_force(body: &PdBody, pos: &[Vec<Real>; 3], p: &ContactParams) -> (Vec<[
     (f, pairs)
 }
 
-#[test]
-fn verlet_list_contact_matches_brute_force_over_all_pairs() {
-    let l = Lattice::new([12, 10, 3], DX, [0.0; 3]);
-    let n = l.len();
-    let mut body = PdBody::new(
+/// A sheet of paper ice, m = 3.015, no corrections.
+fn sheet(dims: [usize; 3]) -> (Lattice, PdBody) {
+    let l = Lattice::new(dims, DX, [0.0; 3]);
+    let body = PdBody::new(
         l.clone(),
         Pmb::paper_ice(3.015 * DX),
         PartialVolume::Off,
         SurfaceCorrection::Off,
     );
+    (l, body)
+}
+
+/// Current positions x + u.
+fn positions(l: &Lattice, body: &PdBody) -> [Vec<Real>; 3] {
+    std::array::from_fn(|k| {
+        (0..l.len())
+            .map(|i| l.position(i)[k] as Real + body.u[k][i])
+            .collect()
+    })
+}
+
+#[test]
+fn verlet_list_contact_matches_brute_force_over_all_pairs() {
+    let (l, mut body) = sheet([12, 10, 3]);
+    let n = l.len();
     let params = ContactParams {
         skin_factor: 0.5,
         ..ContactParams::default()
@@ -100,11 +115,7 @@ fn verlet_list_contact_matches_brute_force_over_all_pairs() {
                 body.break_bond(oi, i);
             }
         }
-        let pos: [Vec<Real>; 3] = std::array::from_fn(|k| {
-            (0..n)
-                .map(|i| l.position(i)[k] as Real + body.u[k][i])
-                .collect()
-        });
+        let pos = positions(&l, &body);
         body.force.fill(0.0);
         contact.apply(&mut body, &pos, &params);
         let (fref, pairs) = brute_force(&body, &pos, &params);
@@ -181,4 +192,73 @@ fn trimmed_cell_grid_finds_every_neighbour_of_outliers() {
         }
     }
     assert!(checked > 1000, "{checked} neighbour pairs checked");
+}
+
+/// The per-particle gather sums each particle's pairs in list order whatever the thread count:
+/// the contact forces are bitwise the same on 1 and 3 threads, across list rebuilds and with
+/// fast particles searched on their own (the result must not depend on the machine's cores).
+#[test]
+fn contact_forces_are_bitwise_independent_of_the_thread_count() {
+    let run = |threads: usize| -> Vec<u32> {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("thread pool");
+        pool.install(|| {
+            let (l, mut body) = sheet([40, 30, 3]);
+            let n = l.len();
+            let mut rng = Lcg(99);
+            let mut bonds = Vec::new();
+            body.for_each_bond(|oi, i, j| bonds.push((oi, i, j)));
+            for &(oi, i, _) in &bonds {
+                if rng.next() < -0.2 {
+                    body.break_bond(oi, i);
+                }
+            }
+            let mut contact = IceContact::new(n);
+            let params = ContactParams::default();
+            let mut bits = Vec::new();
+            let mut fast_steps = 0;
+            for step in 0..12 {
+                for k in 0..3 {
+                    for i in 0..n {
+                        body.u[k][i] += (0.02 * DX * rng.next()) as Real;
+                    }
+                }
+                for i in (0..n).step_by(97) {
+                    body.u[2][i] += (0.2 * DX * (step as f64).cos()) as Real;
+                }
+                if step == 6 {
+                    // The whole sheet drifts by more than half the skin: a rebuild.
+                    for i in 0..n {
+                        body.u[1][i] += (0.3 * DX) as Real;
+                    }
+                }
+                let pos = positions(&l, &body);
+                body.force.fill(0.0);
+                contact.apply(&mut body, &pos, &params);
+                fast_steps += (contact.fast > 0) as usize;
+                for k in 0..3 {
+                    bits.extend(body.force[k].iter().map(|f| f.to_bits()));
+                }
+            }
+            assert!(
+                contact.pairs > 100,
+                "{} pairs: the test must exercise contact",
+                contact.pairs
+            );
+            assert!(
+                contact.rebuilds >= 2,
+                "{} rebuilds: the list must be rebuilt",
+                contact.rebuilds
+            );
+            assert!(fast_steps > 3, "{fast_steps} steps with fast particles");
+            bits
+        })
+    };
+    let one = run(1);
+    assert!(
+        one == run(3),
+        "contact forces differ between 1 and 3 threads"
+    );
 }

@@ -38,6 +38,7 @@ impl IceContact {
         // Derived from the body's broken pairs: sorted again at the next rebuild.
         self.broken_sorted.clear();
         self.grid = None;
+        self.index.built_for = usize::MAX;
         Ok(())
     }
 }
