@@ -1065,12 +1065,12 @@ impl IceContact {
         let n = body.len();
         let reach = range + skin;
         let reach2 = (reach * reach) as Real;
+        // The positions as `apply` packed them just before (one cache line per particle).
+        let packed = &self.packed;
+        debug_assert_eq!(packed.len(), n);
         let close = |i: usize, j: usize| {
-            let d = [
-                pos[0][i] - pos[0][j],
-                pos[1][i] - pos[1][j],
-                pos[2][i] - pos[2][j],
-            ];
+            let (a, b) = (packed[i], packed[j]);
+            let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
             d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < reach2
         };
         // (A) pairs that lost their bond, from a sorted copy of the broken-pair list (merged
