@@ -942,6 +942,10 @@ impl IceContact {
         // The list's pairs: each particle sums the forces of its partners (the list is indexed
         // at its rebuild, or here after a resume).
         if self.index.built_for != self.list.len() || self.index.start.len() != n + 1 {
+            // A list read back from a checkpoint of a run without the kernel's contact holds
+            // the nearest-neighbour pairs too (a no-op otherwise).
+            self.list
+                .retain(|&(i, j)| !body.contact_in_kernel(i as usize, j as usize));
             self.index = PairIndex::new(&self.list, n);
         }
         let in_contact: usize = {
@@ -992,7 +996,9 @@ impl IceContact {
             .map(|chunk| {
                 chunk
                     .iter()
-                    .filter(|&&(i, j)| !skip(i, j))
+                    .filter(|&&(i, j)| {
+                        !skip(i, j) && !body.contact_in_kernel(i as usize, j as usize)
+                    })
                     .filter_map(|&(i, j)| pair_force(i as usize, j as usize).map(|f| (i, j, f)))
                     .collect()
             })
@@ -1009,7 +1015,9 @@ impl IceContact {
                 [pos[0][i] as f64, pos[1][i] as f64, pos[2][i] as f64]
             };
             let mine = CellGrid::build_bounded(fast.len(), fast_at, range, 8 * fast.len() + 64);
-            let unbonded = |i: usize, j: usize| body.bond_between(i, j) != Some(true);
+            let unbonded = |i: usize, j: usize| {
+                body.bond_between(i, j) != Some(true) && !body.contact_in_kernel(i, j)
+            };
             let found: Vec<Vec<(u32, u32, [Real; 3])>> = fast
                 .par_chunks(64)
                 .enumerate()
@@ -1092,7 +1100,10 @@ impl IceContact {
             .map(|c| {
                 c.iter()
                     .copied()
-                    .filter(|&k| close((k >> 32) as usize, (k & 0xffff_ffff) as usize))
+                    .filter(|&k| {
+                        let (i, j) = ((k >> 32) as usize, (k & 0xffff_ffff) as usize);
+                        close(i, j) && !body.contact_in_kernel(i, j)
+                    })
                     .collect::<Vec<_>>()
             })
             .collect::<Vec<_>>()

@@ -122,7 +122,7 @@ impl Simulation {
             s0_compression: s.ice.s0_compression(),
             horizon: s.ice.horizon_ratio * dx,
         };
-        let ice = PdBody::new(
+        let mut ice = PdBody::new(
             lattice.clone(),
             pmb,
             s.ice.partial_volume,
@@ -199,6 +199,13 @@ impl Simulation {
                 "structure: starts inside the ice (origin x = {lo:.3} m, ice edge x = {:.3} m); increase structure.start_gap_m",
                 box_min.x
             )));
+        }
+        if s.contact.ice_ice {
+            // Broken nearest-neighbour bonds' contact in the bond kernel (where it is AVX-512).
+            ice.set_kernel_contact(Some(crate::bonds::KernelContact {
+                k_sh: s.contact.stiffness_factor * ice.micro_modulus * ice.lattice.volume(),
+                range: 2.0 * s.contact.radius_factor * dx,
+            }));
         }
         let stiff = contact::contact_stiffness(ice.micro_modulus, dx, &s.contact);
         let stable_dt = ice.stable_time_step(stiff);

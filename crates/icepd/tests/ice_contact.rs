@@ -262,3 +262,76 @@ fn contact_forces_are_bitwise_independent_of_the_thread_count() {
         "contact forces differ between 1 and 3 threads"
     );
 }
+
+/// Parity of the two code paths of ice–ice contact: with the AVX-512 kernel evaluating the
+/// contact of broken nearest-neighbour bonds (`PdBody::set_kernel_contact`) and the list
+/// leaving those pairs out, the forces and the pairs in contact are those of the list alone.
+#[test]
+fn kernel_contact_of_broken_neighbours_matches_the_contact_list() {
+    use icepd::bonds::{Kernel, KernelContact};
+    if !Kernel::Avx512.is_available() {
+        println!("no AVX-512 here: the kernel's contact is never on, nothing to compare");
+        return;
+    }
+    let params = ContactParams::default();
+    let build = |in_kernel: bool| {
+        let (l, mut body) = sheet([24, 20, 3]);
+        // No bond breaks during the evaluation (both paths see the same bonds).
+        body.pmb.s0_tension = 1.0;
+        body.pmb.s0_compression = 1.0;
+        body.set_kernel(Kernel::Avx512);
+        let range = 2.0 * params.radius_factor * DX;
+        let k_sh = params.stiffness_factor * body.micro_modulus * DX * DX * DX;
+        let on = body.set_kernel_contact(in_kernel.then_some(KernelContact { k_sh, range }));
+        assert_eq!(on, in_kernel);
+        let mut rng = Lcg(5);
+        let mut bonds = Vec::new();
+        body.for_each_bond(|oi, i, j| bonds.push((oi, i, j)));
+        for &(oi, i, _) in &bonds {
+            if rng.next() < 0.0 {
+                body.break_bond(oi, i);
+            }
+        }
+        // Jitter everywhere, and a block squeezed by 12% along x and y so that neighbours whose
+        // bond broke overlap.
+        for i in 0..l.len() {
+            let [ix, iy, _] = l.coords(i);
+            for k in 0..3 {
+                body.u[k][i] = (0.01 * DX * rng.next()) as Real;
+            }
+            if (6..18).contains(&ix) && (5..15).contains(&iy) {
+                body.u[0][i] -= (0.12 * DX * (ix as f64 - 6.0)) as Real;
+                body.u[1][i] -= (0.12 * DX * (iy as f64 - 5.0)) as Real;
+            }
+        }
+        let pos = positions(&l, &body);
+        let mut contact = IceContact::new(l.len());
+        body.compute_bond_forces();
+        contact.apply(&mut body, &pos, &params);
+        (body, contact.pairs)
+    };
+    let (list, list_pairs) = build(false);
+    let (kernel, kernel_list_pairs) = build(true);
+    let in_kernel = kernel.kernel_contact_pairs as usize;
+    assert!(
+        in_kernel > 100,
+        "{in_kernel} pairs in the kernel: the test must exercise it"
+    );
+    assert_eq!(
+        kernel_list_pairs + in_kernel,
+        list_pairs,
+        "pairs in contact"
+    );
+    let scale = (0..3)
+        .flat_map(|k| list.force[k].iter())
+        .fold(0.0f64, |m, f| m.max(f.abs() as f64));
+    for k in 0..3 {
+        for (i, (a, b)) in list.force[k].iter().zip(kernel.force[k].iter()).enumerate() {
+            let d = (*a as f64 - *b as f64).abs();
+            assert!(
+                d <= 2e-6 * scale,
+                "particle {i}, axis {k}: {a} against {b} ({scale})"
+            );
+        }
+    }
+}

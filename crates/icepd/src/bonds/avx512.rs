@@ -313,7 +313,7 @@ pub(super) unsafe fn rows<const CORR: bool, const SERIES: bool>(
     ctx: &KernelCtx,
     y0: usize,
     y1: usize,
-) -> Vec<(u32, u32)> {
+) -> (Vec<(u32, u32)>, u64) {
     let b = ctx.body;
     let l = &b.lattice;
     let (nx, ny, nz) = (l.nx, l.ny, l.nz);
@@ -330,6 +330,14 @@ pub(super) unsafe fn rows<const CORR: bool, const SERIES: bool>(
     let f = [ctx.fptr[0].0, ctx.fptr[1].0, ctx.fptr[2].0];
     let zero = _mm512_setzero_ps();
     let nchunk = nx.div_ceil(16);
+    // Contact of broken nearest-neighbour bonds (`KernelContact`): the force density on i is
+    // −k_sh (1/r − 1/R) e, e = y_j − y_i, while r = |e| < R.
+    let contact = b.kernel_contact.map(|kc| NnContact {
+        k_sh: _mm512_set1_ps(kc.k_sh as f32),
+        inv_range: _mm512_set1_ps((1.0 / kc.range) as f32),
+        range2: _mm512_set1_ps((kc.range * kc.range) as f32),
+    });
+    let mut contact_pairs = 0u64;
     let mut broken = Vec::new();
     // Chunks with bonds that broke now, handled after the lane loop (at most one entry per
     // offset and chunk).
@@ -380,27 +388,42 @@ pub(super) unsafe fn rows<const CORR: bool, const SERIES: bool>(
                     }
                     let words = ctx.aptr.0.add((oi * rows + ri) * wpr);
                     let alive = chunk_bits(words, c);
-                    if alive == 0 {
+                    // With the contact on, a nearest-neighbour offset takes every lane whose
+                    // neighbour is in the box: intact bonds carry their force, broken ones
+                    // their contact.
+                    let nn = if o.nn && contact.is_some() {
+                        in_box(kx, nx, c, o.d[0])
+                    } else {
+                        0
+                    };
+                    let lanes = alive | nn;
+                    if lanes == 0 {
                         continue;
                     }
                     let rj = jy + ny * jz as usize;
                     let j0 = (rj * nx + 16 * c) as isize + o.d[0] as isize;
                     let k = consts(o);
-                    let uj = load3(&u, j0, alive);
+                    let uj = load3(&u, j0, lanes);
                     let gj = if CORR {
                         load3(&g, j0, alive)
                     } else {
                         [zero; 3]
                     };
-                    let b16 = if SERIES {
+                    let mut b16 = if SERIES {
                         bond16_series::<CORR>(&k, series, &ui, &uj, &gi, &gj, alive)
                     } else {
                         bond16::<CORR>(&k, s0t, s0c, &ui, &uj, &gi, &gj, alive)
                     };
+                    let apart = nn & !alive;
+                    if apart != 0 {
+                        if let Some(cc) = &contact {
+                            contact_pairs += nn_contact(&mut b16, cc, apart) as u64;
+                        }
+                    }
                     for (a, e) in acc.iter_mut().zip(&b16.e) {
                         *a = _mm512_fmadd_ps(b16.fs, *e, *a);
                     }
-                    subtract_product(&f, j0, alive, b16.fs, &b16.e);
+                    subtract_product(&f, j0, lanes, b16.fs, &b16.e);
                     let exceed = b16.exceed;
                     if exceed != 0 {
                         *pending.get_unchecked_mut(npending) = (words, c, i0, j0, exceed);
@@ -415,5 +438,50 @@ pub(super) unsafe fn rows<const CORR: bool, const SERIES: bool>(
             }
         }
     }
-    broken
+    (broken, contact_pairs)
+}
+
+/// Broadcast constants of the nearest-neighbour contact.
+struct NnContact {
+    k_sh: __m512,
+    inv_range: __m512,
+    range2: __m512,
+}
+
+/// The lanes of chunk c (within `kx`) whose neighbour at x offset `dx` lies in the row.
+#[inline(always)]
+fn in_box(kx: __mmask16, nx: usize, c: usize, dx: i32) -> __mmask16 {
+    let (lo, hi) = (
+        (16 * c) as i64 + dx as i64,
+        (16 * c + 15) as i64 + dx as i64,
+    );
+    if lo >= 0 && hi < nx as i64 {
+        return kx;
+    }
+    let mut m = kx;
+    for l in 0..16 {
+        let j = (16 * c + l) as i64 + dx as i64;
+        if j < 0 || j >= nx as i64 {
+            m &= !(1 << l);
+        }
+    }
+    m
+}
+
+/// Eq. 10 on the lanes `apart` (broken bonds): where |e| < R, the force factor becomes
+/// −k_sh (1/r − 1/R), so the caller's fs·e is the repulsion on i (and −fs·e on j). Returns the
+/// number of lanes in contact.
+#[inline(always)]
+unsafe fn nn_contact(b: &mut Bond16, c: &NnContact, apart: __mmask16) -> u32 {
+    let [ex, ey, ez] = b.e;
+    let r2 = _mm512_fmadd_ps(ex, ex, _mm512_fmadd_ps(ey, ey, _mm512_mul_ps(ez, ez)));
+    let touch = _mm512_mask_cmp_ps_mask::<_CMP_LT_OQ>(apart, r2, c.range2)
+        & _mm512_mask_cmp_ps_mask::<_CMP_GT_OQ>(apart, r2, _mm512_setzero_ps());
+    if touch == 0 {
+        return 0;
+    }
+    let inv_r = rsqrt(_mm512_mask_blend_ps(touch, _mm512_set1_ps(1.0), r2));
+    let fc = _mm512_mul_ps(c.k_sh, _mm512_sub_ps(c.inv_range, inv_r));
+    b.fs = _mm512_mask_blend_ps(touch, b.fs, fc);
+    touch.count_ones()
 }

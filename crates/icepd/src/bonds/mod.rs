@@ -86,6 +86,23 @@ struct OffsetConst {
     coef: Real,
     /// n_k² of the bond direction, for the directional correction.
     n2: [Real; 3],
+    /// A nearest-neighbour offset (|ξ| = dx): its broken bonds' contact may be evaluated by
+    /// the kernel ([`KernelContact`]).
+    nn: bool,
+}
+
+/// Ice–ice contact (Eq. 10) of nearest-neighbour pairs whose bond has broken, evaluated by the
+/// AVX-512 bond kernel on the lattice's rows instead of by `contact::IceContact`'s list: late in
+/// a run most contact candidates are such pairs (pulverised ice touching its own lattice
+/// neighbours), and the kernel reads both ends anyway. The force is Eq. 10's, the same as the
+/// list's; `contact::IceContact` leaves these pairs out while this is on
+/// (`PdBody::contact_in_kernel`), so each pair is counted once.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KernelContact {
+    /// c_sh · V (N/m⁶ · m³): the force density on a particle is k_sh (1/r − 1/R) r⃗.
+    pub k_sh: f64,
+    /// Contact range R = 2 r_sh (m).
+    pub range: f64,
 }
 
 /// Statistics from one evaluation of the bond forces.
@@ -93,6 +110,8 @@ struct OffsetConst {
 pub struct BondStats {
     /// Bonds that broke in this evaluation.
     pub broken: u64,
+    /// Nearest-neighbour pairs in contact evaluated by the kernel ([`KernelContact`]).
+    pub contact_pairs: u64,
 }
 
 #[derive(Clone, Copy)]
@@ -135,6 +154,12 @@ pub struct PdBody {
     /// negative of one, 0 outside the stencil. Used to tell bonded pairs in contact search.
     offset_table: Vec<i32>,
     kernel: Kernel,
+    /// Contact of broken nearest-neighbour bonds in the kernel, as asked for
+    /// ([`PdBody::set_kernel_contact`]) and as in effect (only with the AVX-512 kernel).
+    kernel_contact_wanted: Option<KernelContact>,
+    kernel_contact: Option<KernelContact>,
+    /// Nearest-neighbour pairs in contact at the last evaluation of the kernel.
+    pub kernel_contact_pairs: u64,
 }
 
 impl PdBody {
@@ -162,6 +187,7 @@ impl PdBody {
                     (o.xi[1] * o.xi[1] / (o.len * o.len)) as Real,
                     (o.xi[2] * o.xi[2] / (o.len * o.len)) as Real,
                 ],
+                nn: o.d.iter().map(|c| c.abs()).sum::<i32>() == 1,
             })
             .collect();
         let n = lattice.len();
@@ -217,6 +243,9 @@ impl PdBody {
             broken_pairs: Vec::new(),
             offset_table,
             kernel: Kernel::best(),
+            kernel_contact_wanted: None,
+            kernel_contact: None,
+            kernel_contact_pairs: 0,
         };
         if surface_correction != SurfaceCorrection::Off {
             let g = body.energy_correction_factors();
@@ -256,7 +285,31 @@ impl PdBody {
         } else {
             Kernel::Portable
         };
+        self.kernel_contact = self
+            .kernel_contact_wanted
+            .filter(|_| self.kernel == Kernel::Avx512);
         self.kernel
+    }
+
+    /// Asks the bond kernel to evaluate the contact of broken nearest-neighbour bonds (`None`:
+    /// leave all ice–ice contact to `contact::IceContact`). In effect only with the AVX-512
+    /// kernel; returns whether it is.
+    pub fn set_kernel_contact(&mut self, contact: Option<KernelContact>) -> bool {
+        self.kernel_contact_wanted = contact;
+        self.kernel_contact = contact.filter(|_| self.kernel == Kernel::Avx512);
+        self.kernel_contact.is_some()
+    }
+
+    /// Whether the bond kernel evaluates the contact of particles i and j (lattice nearest
+    /// neighbours, with [`PdBody::set_kernel_contact`] in effect): the contact list leaves
+    /// such pairs out.
+    #[inline]
+    pub fn contact_in_kernel(&self, i: usize, j: usize) -> bool {
+        if self.kernel_contact.is_none() {
+            return false;
+        }
+        let (a, b) = (self.lattice.coords(i), self.lattice.coords(j));
+        (0..3).map(|k| a[k].abs_diff(b[k])).sum::<usize>() == 1
     }
 
     pub fn is_empty(&self) -> bool {
@@ -561,6 +614,7 @@ impl PdBody {
         let aptr = SyncPtr(self.alive.as_mut_ptr());
         let dptr = SyncPtr(self.damaged.as_mut_ptr());
         let mut broken = 0u64;
+        let mut contact_pairs = 0u64;
         let mut newly: Vec<Vec<(u32, u32)>> = Vec::new();
         for colour in 0..2 {
             let ctx = KernelCtx {
@@ -569,7 +623,7 @@ impl PdBody {
                 aptr,
                 dptr,
             };
-            let per_chunk: Vec<Vec<(u32, u32)>> = (0..nchunks)
+            let per_chunk: Vec<(Vec<(u32, u32)>, u64)> = (0..nchunks)
                 .into_par_iter()
                 .filter(|k| k % 2 == colour)
                 .map(|k| {
@@ -581,14 +635,21 @@ impl PdBody {
                     unsafe { ctx.rows(y0, y1) }
                 })
                 .collect();
-            newly.extend(per_chunk);
+            for (v, c) in per_chunk {
+                newly.push(v);
+                contact_pairs += c;
+            }
         }
         for v in newly {
             broken += v.len() as u64;
             self.broken_pairs.extend(v);
         }
         self.broken_total += broken;
-        BondStats { broken }
+        self.kernel_contact_pairs = contact_pairs;
+        BondStats {
+            broken,
+            contact_pairs,
+        }
     }
 }
 
@@ -618,8 +679,8 @@ thread_local! {
 
 impl KernelCtx<'_> {
     /// Bond forces of all bonds whose first end lies in rows y0..y1; returns the bonds that
-    /// broke.
-    unsafe fn rows(&self, y0: usize, y1: usize) -> Vec<(u32, u32)> {
+    /// broke and the nearest-neighbour contact pairs evaluated ([`KernelContact`]).
+    unsafe fn rows(&self, y0: usize, y1: usize) -> (Vec<(u32, u32)>, u64) {
         let corr = self.body.surface_correction != SurfaceCorrection::Off;
         #[cfg(all(target_arch = "x86_64", not(feature = "f64")))]
         if self.body.kernel == Kernel::Avx512 {
@@ -633,10 +694,11 @@ impl KernelCtx<'_> {
                 (false, false) => avx512::rows::<false, false>(self, y0, y1),
             };
         }
+        // The portable kernel never has the contact on (`set_kernel_contact`).
         if !corr {
-            self.rows_impl::<false>(y0, y1)
+            (self.rows_impl::<false>(y0, y1), 0)
         } else {
-            self.rows_impl::<true>(y0, y1)
+            (self.rows_impl::<true>(y0, y1), 0)
         }
     }
 
