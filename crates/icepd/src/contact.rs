@@ -497,13 +497,24 @@ pub fn structure_ice_with(
 #[derive(Clone, Copy, Debug)]
 struct Anchor {
     p: [Real; 3],
-    reach: f64,
+    /// Rounded down to the lattice's precision ([`reach_down`]).
+    reach: Real,
 }
 
 const UNANCHORED: Anchor = Anchor {
     p: [0.0; 3],
-    reach: f64::NEG_INFINITY,
+    reach: Real::NEG_INFINITY,
 };
+
+/// `x` in the lattice's precision, rounded down (an anchor's reach must never grow).
+fn reach_down(x: f64) -> Real {
+    let r = x as Real;
+    if (r as f64) > x {
+        r.next_down()
+    } else {
+        r
+    }
+}
 
 /// Exact-surface structure–ice contact that measures an ice particle only when it can be in
 /// contact: the signed distance is 1-Lipschitz, so a particle found at distance d from the
@@ -560,8 +571,9 @@ impl StructureContact {
         let vi = body.lattice.volume();
         let cap = params.crushing_pressure_pa / dx;
         let exit = params.exit_speed_m_s;
-        // Rounding of f32 positions (~1e-6 m) and of the sums below.
-        let slack = 1e-3 * dx + 1e-5;
+        // Rounding of f32 positions (~1e-6 m), of the sums below and of the anchors' test in
+        // f32 (reach − travel for reaches of tens of metres: ~4e-6 m).
+        let slack = 1e-3 * dx + 2e-5;
         let grid = &structure.grid;
         let occupied = &structure.occupied;
         let box_lo = grid.origin;
@@ -581,17 +593,25 @@ impl StructureContact {
             .map(|(c, (((fx, fy), fz), anchors))| {
                 let mut load = [0.0f64; 3];
                 let mut evaluated = 0;
+                // First, branch-free over the chunk (the compiler vectorises it), which
+                // particles may have come within range since their anchor: most have not.
+                let r = c * CH..c * CH + fx.len();
+                let (px, py, pz) = (&pos[0][r.clone()], &pos[1][r.clone()], &pos[2][r]);
+                let travel_r = travel as Real;
+                let mut need = [false; CH];
+                for (l, a) in anchors.iter().enumerate() {
+                    let room = a.reach - travel_r;
+                    let d = [px[l] - a.p[0], py[l] - a.p[1], pz[l] - a.p[2]];
+                    let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                    need[l] = !(room > 0.0 && d2 <= room * room);
+                }
                 for l in 0..fx.len() {
+                    if !need[l] {
+                        continue;
+                    }
                     let i = c * CH + l;
                     let a = &mut anchors[l];
                     let q = [pos[0][i], pos[1][i], pos[2][i]];
-                    let room = a.reach - travel;
-                    if room > 0.0 {
-                        let d = [q[0] - a.p[0], q[1] - a.p[1], q[2] - a.p[2]];
-                        if ((d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) as f64) <= room * room {
-                            continue;
-                        }
-                    }
                     let p = [
                         q[0] as f64 - origin.x,
                         q[1] as f64 - origin.y,
@@ -606,7 +626,7 @@ impl StructureContact {
                             .max(p[k] - box_hi[k] - range);
                     }
                     if gap > 0.0 {
-                        a.reach = gap - slack + travel;
+                        a.reach = reach_down(gap - slack + travel);
                         continue;
                     }
                     if !occupied[grid.cell_of(p)] {
@@ -621,12 +641,12 @@ impl StructureContact {
                                 0.0
                             };
                         }
-                        a.reach = room - slack + travel;
+                        a.reach = reach_down(room - slack + travel);
                         continue;
                     }
                     evaluated += 1;
                     let (d, n) = shape.distance_and_normal(DVec3::from_array(p));
-                    a.reach = d - range - slack + travel;
+                    a.reach = reach_down(d - range - slack + travel);
                     if d >= range {
                         continue;
                     }
