@@ -6,6 +6,7 @@ use crate::bodies::{Geometry, RigidBody, Shape};
 use crate::bonds::{PdBody, Real};
 use crate::checkpoint::{self, CheckpointError, Decoder, Encoder};
 use crate::contact::{self, IceContact, StructureContact, StructureParticles};
+use rayon::prelude::*;
 use crate::empirical::{lindqvist, LindqvistInput};
 use crate::forces;
 use crate::integrator::{self, Boundary, BoundaryGroups};
@@ -280,9 +281,14 @@ impl Simulation {
         let t2 = Instant::now();
         for k in 0..3 {
             let (p, x, u) = (&mut self.pos[k], &self.xref[k], &self.ice.u[k]);
-            for ((p, x), u) in p.iter_mut().zip(x).zip(u) {
-                *p = x + u;
-            }
+            p.par_chunks_mut(8192)
+                .zip(x.par_chunks(8192))
+                .zip(u.par_chunks(8192))
+                .for_each(|((p, x), u)| {
+                    for ((p, x), u) in p.iter_mut().zip(x).zip(u) {
+                        *p = x + u;
+                    }
+                });
         }
         forces::add_gravity_buoyancy(&mut self.ice, &self.xref[2], &self.scenario.water);
         if let Some(e) = &mut self.exposure {
