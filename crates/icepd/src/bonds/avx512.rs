@@ -303,13 +303,15 @@ unsafe fn flush(ctx: &KernelCtx, pending: &[Pending], broken: &mut Vec<(u32, u32
 }
 
 /// Bond forces of all bonds whose first end lies in rows y0..y1 (all layers); returns the
-/// bonds that broke. Same contract and safety conditions as `KernelCtx::rows_impl`.
+/// bonds that broke and, with `CONTACT` (the body's `KernelContact` on), the contact of broken
+/// nearest-neighbour bonds added and its pairs counted. Same contract and safety conditions as
+/// `KernelCtx::rows_impl`.
 ///
 /// # Safety
 /// The CPU must support AVX-512F, and tasks running concurrently must own row ranges at least
 /// `reach` rows apart (the two-colour chunking of `compute_bond_forces`).
 #[target_feature(enable = "avx512f")]
-pub(super) unsafe fn rows<const CORR: bool, const SERIES: bool>(
+pub(super) unsafe fn rows<const CORR: bool, const SERIES: bool, const CONTACT: bool>(
     ctx: &KernelCtx,
     y0: usize,
     y1: usize,
@@ -332,7 +334,7 @@ pub(super) unsafe fn rows<const CORR: bool, const SERIES: bool>(
     let nchunk = nx.div_ceil(16);
     // Contact of broken nearest-neighbour bonds (`KernelContact`): the force density on i is
     // −k_sh (1/r − 1/R) e, e = y_j − y_i, while r = |e| < R.
-    let contact = b.kernel_contact.map(|kc| NnContact {
+    let contact = b.kernel_contact.filter(|_| CONTACT).map(|kc| NnContact {
         k_sh: _mm512_set1_ps(kc.k_sh as f32),
         inv_range: _mm512_set1_ps((1.0 / kc.range) as f32),
         range2: _mm512_set1_ps((kc.range * kc.range) as f32),
@@ -391,7 +393,7 @@ pub(super) unsafe fn rows<const CORR: bool, const SERIES: bool>(
                     // With the contact on, a nearest-neighbour offset takes every lane whose
                     // neighbour is in the box: intact bonds carry their force, broken ones
                     // their contact.
-                    let nn = if o.nn && contact.is_some() {
+                    let nn = if CONTACT && o.nn && contact.is_some() {
                         in_box(kx, nx, c, o.d[0])
                     } else {
                         0
@@ -415,7 +417,7 @@ pub(super) unsafe fn rows<const CORR: bool, const SERIES: bool>(
                         bond16::<CORR>(&k, s0t, s0c, &ui, &uj, &gi, &gj, alive)
                     };
                     let apart = nn & !alive;
-                    if apart != 0 {
+                    if CONTACT && apart != 0 {
                         if let Some(cc) = &contact {
                             contact_pairs += nn_contact(&mut b16, cc, apart) as u64;
                         }

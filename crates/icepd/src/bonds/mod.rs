@@ -687,11 +687,18 @@ impl KernelCtx<'_> {
             // SAFETY: `Kernel::Avx512` is selected only when the CPU supports AVX-512F.
             let p = &self.body.pmb;
             let series = p.s0_tension.max(p.s0_compression) <= avx512::SERIES_MAX_STRETCH;
-            return match (corr, series) {
-                (true, true) => avx512::rows::<true, true>(self, y0, y1),
-                (true, false) => avx512::rows::<true, false>(self, y0, y1),
-                (false, true) => avx512::rows::<false, true>(self, y0, y1),
-                (false, false) => avx512::rows::<false, false>(self, y0, y1),
+            // The contact is its own instantiation, so that bodies without it (the plate
+            // benchmark, specimens) run exactly the kernel they had.
+            let contact = self.body.kernel_contact.is_some();
+            return match (corr, series, contact) {
+                (true, true, false) => avx512::rows::<true, true, false>(self, y0, y1),
+                (true, false, false) => avx512::rows::<true, false, false>(self, y0, y1),
+                (false, true, false) => avx512::rows::<false, true, false>(self, y0, y1),
+                (false, false, false) => avx512::rows::<false, false, false>(self, y0, y1),
+                (true, true, true) => avx512::rows::<true, true, true>(self, y0, y1),
+                (true, false, true) => avx512::rows::<true, false, true>(self, y0, y1),
+                (false, true, true) => avx512::rows::<false, true, true>(self, y0, y1),
+                (false, false, true) => avx512::rows::<false, false, true>(self, y0, y1),
             };
         }
         // The portable kernel never has the contact on (`set_kernel_contact`).
