@@ -780,9 +780,12 @@ pub struct IceContact {
     list: Vec<(u32, u32)>,
     /// Length of `PdBody::broken_pairs` at the last rebuild.
     broken_seen: usize,
-    /// The broken pairs seen so far as sorted keys (i << 32 | j): derived from
+    /// The broken pairs seen so far as keys (i << 32 | j): a sorted part, and the pairs of the
+    /// latest rebuilds as a tail of sorted runs, merged into it once it is an eighth of its
+    /// size (a merge of millions of keys at every rebuild ran on one thread). Derived from
     /// `PdBody::broken_pairs`, rebuilt after a resume.
     broken_sorted: Vec<u64>,
+    broken_tail: Vec<u64>,
     /// The grid of the last rebuild (cells ≥ range + skin, from `built_at`), for the fast
     /// particles' searches; derived, rebuilt from `built_at` after a resume.
     grid: Option<CellGrid>,
@@ -861,6 +864,7 @@ impl IceContact {
             list: Vec::new(),
             broken_seen: 0,
             broken_sorted: Vec::new(),
+            broken_tail: Vec::new(),
             grid: None,
             is_fast: Vec::new(),
             fast: 0,
@@ -1104,19 +1108,26 @@ impl IceContact {
         // (A) pairs that lost their bond, from a sorted copy of the broken-pair list (merged
         // with the bonds broken since the last rebuild): i ascending, j a lattice neighbour of
         // i, so the distance checks stream through memory.
-        let merged = self.broken_sorted.len();
+        let merged = self.broken_sorted.len() + self.broken_tail.len();
         if merged < body.broken_pairs.len() {
             let mut fresh: Vec<u64> = body.broken_pairs[merged..]
                 .iter()
                 .map(|&(i, j)| pair_key(i, j))
                 .collect();
             fresh.par_sort_unstable();
-            let old = std::mem::take(&mut self.broken_sorted);
-            self.broken_sorted = merge_sorted(&old, &fresh);
+            self.broken_tail.extend(fresh);
+            if 8 * self.broken_tail.len() > self.broken_sorted.len() {
+                let mut tail = std::mem::take(&mut self.broken_tail);
+                tail.par_sort_unstable();
+                let old = std::mem::take(&mut self.broken_sorted);
+                self.broken_sorted = merge_sorted(&old, &tail);
+            }
         }
+        // The order of the filtered keys does not matter: they are sorted below.
         let mut keys: Vec<u64> = self
             .broken_sorted
             .par_chunks(8192)
+            .chain(self.broken_tail.par_chunks(8192))
             .map(|c| {
                 c.iter()
                     .copied()

@@ -37,6 +37,7 @@ impl IceContact {
         self.list = flat.chunks_exact(2).map(|p| (p[0], p[1])).collect();
         // Derived from the body's broken pairs: sorted again at the next rebuild.
         self.broken_sorted.clear();
+        self.broken_tail.clear();
         self.grid = None;
         self.index.built_for = usize::MAX;
         Ok(())
