@@ -789,12 +789,11 @@ pub struct IceContact {
     /// The grid of the last rebuild (cells ≥ range + skin, from `built_at`), for the fast
     /// particles' searches; derived, rebuilt from `built_at` after a resume.
     grid: Option<CellGrid>,
-    /// Scratch flags of the fast particles (all false between steps).
-    is_fast: Vec<bool>,
     /// Fast particles at the last evaluation (searched on their own, see `apply`).
     pub fast: usize,
-    /// `list` as each particle's partners, for the per-step gather; derived from `list`.
-    index: PairIndex,
+    /// `list` as each particle's partners, for the per-step gather; derived from `list` (built
+    /// with it, or at the first evaluation after a resume).
+    index: Option<PairIndex>,
     /// Scratch: the current positions and fast flags (1 or 0), packed per particle.
     packed: Vec<[Real; 4]>,
 }
@@ -805,13 +804,10 @@ pub struct IceContact {
 /// is evaluated from both ends; p_i − p_j = −(p_j − p_i) exactly in floating point, so the two
 /// forces are exact opposites and Newton's third law holds pair by pair. Computing a pair twice
 /// costs less than storing its force and reading it back (the pass is memory-bound).
-#[derive(Default)]
 struct PairIndex {
     /// Partners of particle i: `partner[start[i]..start[i + 1]]`, in list order.
     start: Vec<u32>,
     partner: Vec<u32>,
-    /// Length of the list this index was built for (`usize::MAX`: never built).
-    built_for: usize,
 }
 
 impl PairIndex {
@@ -834,11 +830,7 @@ impl PairIndex {
                 *at += 1;
             }
         }
-        PairIndex {
-            start,
-            partner,
-            built_for: list.len(),
-        }
+        PairIndex { start, partner }
     }
 }
 
@@ -866,12 +858,8 @@ impl IceContact {
             broken_sorted: Vec::new(),
             broken_tail: Vec::new(),
             grid: None,
-            is_fast: Vec::new(),
             fast: 0,
-            index: PairIndex {
-                built_for: usize::MAX,
-                ..PairIndex::default()
-            },
+            index: None,
             packed: Vec::new(),
         }
     }
@@ -943,15 +931,11 @@ impl IceContact {
         // c_sh (1 − r/R)/r · V_j = c_sh V_j (1/r − 1/R), in the lattice's precision.
         let k_sh = (c_sh * vj) as Real;
         let inv_range = (1.0 / range) as Real;
-        if self.is_fast.len() != n {
-            self.is_fast = vec![false; n];
-        }
-        for &i in &fast {
-            self.is_fast[i as usize] = true;
-        }
-        let is_fast = &self.is_fast;
-        let any_fast = !fast.is_empty();
-        let skip = |i: u32, j: u32| any_fast && (is_fast[i as usize] || is_fast[j as usize]);
+        // The fast flags are the packed positions' fourth lane.
+        let is_fast = |i: usize| self.packed[i][3] != 0.0;
+        let skip = |i: u32, j: u32| is_fast(i as usize) || is_fast(j as usize);
+        // The force density factor of Eq. 10 at squared distance r2 < R².
+        let factor = |r2: Real| k_sh * (1.0 / r2.sqrt() - inv_range);
         let packed = &self.packed;
         let pair_force = |i: usize, j: usize| -> Option<[Real; 3]> {
             let (a, b) = (packed[i], packed[j]);
@@ -960,20 +944,20 @@ impl IceContact {
             if r2 >= range2 || r2 == 0.0 {
                 return None;
             }
-            let s = k_sh * (1.0 / r2.sqrt() - inv_range);
+            let s = factor(r2);
             Some([d[0] * s, d[1] * s, d[2] * s])
         };
         // The list's pairs: each particle sums the forces of its partners (the list is indexed
         // at its rebuild, or here after a resume).
-        if self.index.built_for != self.list.len() || self.index.start.len() != n + 1 {
+        if self.index.is_none() {
             // A list read back from a checkpoint of a run without the kernel's contact holds
             // the nearest-neighbour pairs too (a no-op otherwise).
             self.list
                 .retain(|&(i, j)| !body.contact_in_kernel(i as usize, j as usize));
-            self.index = PairIndex::new(&self.list, n);
+            self.index = Some(PairIndex::new(&self.list, n));
         }
         let in_contact: usize = {
-            let index = &self.index;
+            let index = self.index.as_ref().expect("indexed above");
             let [bx, by, bz] = body.force.split_mut();
             bx.par_chunks_mut(CH)
                 .zip(by.par_chunks_mut(CH))
@@ -998,7 +982,7 @@ impl IceContact {
                             // all and selected. Pairs with a fast end are left to the fast
                             // particles' own search.
                             let touching = (r2 < range2) & (r2 > 0.0) & (p[3] + q[3] == 0.0);
-                            let s = k_sh * (1.0 / r2.sqrt() - inv_range);
+                            let s = factor(r2);
                             let s = if touching { s } else { 0.0 };
                             count += (touching & (i < j as usize)) as usize;
                             for (a, d) in acc.iter_mut().zip(d) {
@@ -1027,7 +1011,7 @@ impl IceContact {
                     .collect()
             })
             .collect();
-        if any_fast {
+        if !fast.is_empty() {
             if self.grid.is_none() {
                 // After a resume: the grid of the last rebuild, from the places it was built at.
                 self.grid = Some(rebuild_grid(&self.built_at, range + skin));
@@ -1052,7 +1036,7 @@ impl IceContact {
                         let i = i as usize;
                         let p = [pos[0][i] as f64, pos[1][i] as f64, pos[2][i] as f64];
                         grid.for_neighbours(p, |j| {
-                            if is_fast[j] {
+                            if is_fast(j) {
                                 return;
                             }
                             if let Some(f) = pair_force(i, j) {
@@ -1077,9 +1061,6 @@ impl IceContact {
                 })
                 .collect();
             forces.extend(found);
-            for &i in &fast {
-                self.is_fast[i as usize] = false;
-            }
         }
         self.fast = fast.len();
         self.pairs = in_contact + forces.iter().map(|v| v.len()).sum::<usize>();
@@ -1201,7 +1182,7 @@ impl IceContact {
             .iter()
             .map(|&k| ((k >> 32) as u32, (k & 0xffff_ffff) as u32))
             .collect();
-        self.index = PairIndex::new(&list, n);
+        self.index = Some(PairIndex::new(&list, n));
         self.list = list;
         self.grid = Some(grid);
         self.broken_seen = body.broken_pairs.len();

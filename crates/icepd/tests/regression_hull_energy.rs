@@ -5,15 +5,14 @@
 //! that no one paid for. The exact-surface model (`StructureModel::Surface`) is a function of
 //! the signed distance along its gradient: work around a closed path is zero, and on a wall it
 //! matches the particle sum it is the limit of.
+mod common;
 use glam::DVec3;
-use icepd::bodies::{Geometry, Shape, VerticalCylinder, VerticalCylinderConfig};
-use icepd::bonds::{PdBody, Real, SurfaceCorrection};
+use icepd::bodies::Shape;
+use icepd::bonds::{PdBody, Real};
 use icepd::contact::{
     structure_ice_with, surface_wall_force, ContactParams, Sliding, StructureModel,
     StructureParticles,
 };
-use icepd::lattice::{Lattice, PartialVolume};
-use icepd::material::Pmb;
 
 const DX: f64 = 0.25;
 
@@ -24,24 +23,7 @@ struct Rig {
 }
 
 fn rig() -> Rig {
-    let shape = Shape::VerticalCylinder(
-        VerticalCylinder::new(&VerticalCylinderConfig {
-            radius_m: 2.0,
-            height_m: 4.0,
-            waterline_z_m: None,
-        })
-        .unwrap(),
-    );
-    let s = 0.5 * DX;
-    let pts = shape.surface_points(s);
-    let nrm: Vec<DVec3> = pts.iter().map(|p| shape.outward_normal(*p)).collect();
-    let sp = StructureParticles::new(pts, nrm, s * s * DX, DX);
-    let body = PdBody::new(
-        Lattice::new([1, 1, 1], DX, [0.0; 3]),
-        Pmb::paper_ice(3.015 * DX),
-        PartialVolume::Off,
-        SurfaceCorrection::Off,
-    );
+    let (shape, sp, body) = common::cylinder_rig(DX);
     Rig { shape, sp, body }
 }
 

@@ -7,38 +7,19 @@
 //! wall's push is limited so that the particle never recedes faster than
 //! `contact.exit_speed_m_s` relative to the structure (default 1 m/s), counting the force it
 //! already has; the way in, and static support, still meet the full force (second test).
+mod common;
 use glam::DVec3;
-use icepd::bodies::{Geometry, Shape, VerticalCylinder, VerticalCylinderConfig};
-use icepd::bonds::{PdBody, Real, SurfaceCorrection};
+use icepd::bodies::{Geometry, Shape};
+use icepd::bonds::{PdBody, Real};
 use icepd::contact::{
     structure_ice_with, ContactParams, Sliding, StructureParticles, DEFAULT_EXIT_SPEED_M_S,
 };
-use icepd::lattice::{Lattice, PartialVolume};
-use icepd::material::Pmb;
 
 const DX: f64 = 0.125;
 
 /// A cylinder of radius 2 m with its surface particles, and a one-particle ice body.
 fn rig() -> (Shape, StructureParticles, PdBody) {
-    let shape = Shape::VerticalCylinder(
-        VerticalCylinder::new(&VerticalCylinderConfig {
-            radius_m: 2.0,
-            height_m: 4.0,
-            waterline_z_m: None,
-        })
-        .unwrap(),
-    );
-    let s = 0.5 * DX;
-    let pts = shape.surface_points(s);
-    let nrm: Vec<DVec3> = pts.iter().map(|p| shape.outward_normal(*p)).collect();
-    let sp = StructureParticles::new(pts, nrm, s * s * DX, DX);
-    let body = PdBody::new(
-        Lattice::new([1, 1, 1], DX, [0.0; 3]),
-        Pmb::paper_ice(3.015 * DX),
-        PartialVolume::Off,
-        SurfaceCorrection::Off,
-    );
-    (shape, sp, body)
+    common::cylinder_rig(DX)
 }
 
 /// Releases one ice particle at rest 1.5 dx inside the wall of a cylinder of radius 2 m (the

@@ -2,6 +2,7 @@
 //! in the single layer of hull particles felt no normal force and ice pushed hard enough
 //! passed through the hull (seen in the paper-4.2 run: ice inside the bow). The repulsion now
 //! acts along the hull's outward normal, and is strongest at the hull surface.
+mod common;
 use glam::DVec3;
 use icepd::bodies::{Geometry, Shape, VerticalCylinder, VerticalCylinderConfig};
 use icepd::bonds::{PdBody, Real, SurfaceCorrection};
@@ -11,23 +12,7 @@ use icepd::material::Pmb;
 
 fn normal_force_at(depth_outside: f64) -> f64 {
     let dx = 0.25;
-    let cyl = Shape::VerticalCylinder(
-        VerticalCylinder::new(&VerticalCylinderConfig {
-            radius_m: 2.0,
-            height_m: 4.0,
-            waterline_z_m: None,
-        })
-        .unwrap(),
-    );
-    let pts = cyl.surface_points(0.5 * dx);
-    let nrm: Vec<DVec3> = pts.iter().map(|p| cyl.outward_normal(*p)).collect();
-    let sp = StructureParticles::new(pts, nrm, 0.25 * dx * dx * dx, dx);
-    let mut body = PdBody::new(
-        Lattice::new([1, 1, 1], dx, [0.0; 3]),
-        Pmb::paper_ice(3.015 * dx),
-        PartialVolume::Off,
-        SurfaceCorrection::Off,
-    );
+    let (_, sp, mut body) = common::cylinder_rig(dx);
     body.force.iter_mut().for_each(|f| f.fill(0.0));
     // One ice particle on the +x side of the cylinder, `depth_outside` from its wall.
     let pos = [

@@ -308,7 +308,14 @@ impl PdBody {
         if self.kernel_contact.is_none() {
             return false;
         }
-        let (a, b) = (self.lattice.coords(i), self.lattice.coords(j));
+        // Nearest neighbours are 1, nx or nx·ny apart in index; only such pairs need their
+        // coordinates (the divisions) to rule out a row's wrap-around.
+        let l = &self.lattice;
+        let gap = i.abs_diff(j);
+        if gap != 1 && gap != l.nx && gap != l.nx * l.ny {
+            return false;
+        }
+        let (a, b) = (l.coords(i), l.coords(j));
         (0..3).map(|k| a[k].abs_diff(b[k])).sum::<usize>() == 1
     }
 

@@ -39,7 +39,7 @@ impl IceContact {
         self.broken_sorted.clear();
         self.broken_tail.clear();
         self.grid = None;
-        self.index.built_for = usize::MAX;
+        self.index = None;
         Ok(())
     }
 }

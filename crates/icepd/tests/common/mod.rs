@@ -1,0 +1,32 @@
+//! Set-ups shared by the hull-contact regression tests.
+use glam::DVec3;
+use icepd::bodies::{Geometry, Shape, VerticalCylinder, VerticalCylinderConfig};
+use icepd::bonds::{PdBody, SurfaceCorrection};
+use icepd::contact::StructureParticles;
+use icepd::lattice::{Lattice, PartialVolume};
+use icepd::material::Pmb;
+
+/// A vertical cylinder of radius 2 m and height 4 m, its surface particles at spacing dx/2
+/// (each standing for spacing² × dx, as in the scenarios), and a one-particle ice body of
+/// spacing dx.
+pub fn cylinder_rig(dx: f64) -> (Shape, StructureParticles, PdBody) {
+    let shape = Shape::VerticalCylinder(
+        VerticalCylinder::new(&VerticalCylinderConfig {
+            radius_m: 2.0,
+            height_m: 4.0,
+            waterline_z_m: None,
+        })
+        .unwrap(),
+    );
+    let s = 0.5 * dx;
+    let pts = shape.surface_points(s);
+    let nrm: Vec<DVec3> = pts.iter().map(|p| shape.outward_normal(*p)).collect();
+    let sp = StructureParticles::new(pts, nrm, s * s * dx, dx);
+    let body = PdBody::new(
+        Lattice::new([1, 1, 1], dx, [0.0; 3]),
+        Pmb::paper_ice(3.015 * dx),
+        PartialVolume::Off,
+        SurfaceCorrection::Off,
+    );
+    (shape, sp, body)
+}
