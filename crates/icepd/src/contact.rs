@@ -9,6 +9,7 @@
 //! and the ice the force acts along the hull's outward normal (see `StructureParticles`).
 
 use crate::bonds::{PdBody, Real};
+use crate::integrator::{MotionBound, MOTION_BLOCK};
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -525,15 +526,27 @@ fn reach_down(x: f64) -> Real {
 /// derived state (a fresh one after a resume gives the same results).
 pub struct StructureContact {
     anchors: Vec<Anchor>,
+    /// Per block of [`MOTION_BLOCK`] particles: a block whose motion bound plus the
+    /// structure's travel is at most its key holds no particle that can have come within
+    /// reach of its anchor, and is skipped whole (−∞: look at its particles).
+    keys: Vec<f64>,
     /// Ice particles measured against the surface at the last step.
     pub evaluated: usize,
+    /// Blocks skipped whole at the last step.
+    pub blocks_skipped: usize,
 }
+
+/// Margin of the block keys (m): the f32 rounding of positions of tens of metres, of the
+/// anchors' test and of the distances that set the keys (a few 10⁻⁶ m).
+const BLOCK_MARGIN: f64 = 5e-5;
 
 impl StructureContact {
     pub fn new(n: usize) -> Self {
         StructureContact {
             anchors: vec![UNANCHORED; n],
+            keys: vec![f64::NEG_INFINITY; n.div_ceil(MOTION_BLOCK)],
             evaluated: 0,
+            blocks_skipped: 0,
         }
     }
 
@@ -544,6 +557,7 @@ impl StructureContact {
         &mut self,
         body: &mut PdBody,
         pos: &[Vec<Real>; 3],
+        motion: Option<&MotionBound>,
         structure: &StructureParticles,
         shape: Option<&crate::bodies::Shape>,
         origin: DVec3,
@@ -561,8 +575,9 @@ impl StructureContact {
             }
         };
         if self.anchors.len() != body.len() {
-            self.anchors = vec![UNANCHORED; body.len()];
+            *self = StructureContact::new(body.len());
         }
+        let motion = motion.filter(|m| m.travel.len() == self.keys.len());
         let mu = params.friction;
         let rho = body.pmb.density;
         let dx = body.lattice.dx;
@@ -584,88 +599,122 @@ impl StructureContact {
         let travel = speed * time;
         let vel = &body.v;
         let [fx, fy, fz] = body.force.split_mut();
-        let partial: Vec<([f64; 3], usize)> = fx
+        let partial: Vec<([f64; 3], usize, usize)> = fx
             .par_chunks_mut(CH)
             .zip(fy.par_chunks_mut(CH))
             .zip(fz.par_chunks_mut(CH))
             .zip(self.anchors.par_chunks_mut(CH))
+            .zip(self.keys.par_chunks_mut(CH / MOTION_BLOCK))
             .enumerate()
-            .map(|(c, (((fx, fy), fz), anchors))| {
+            .map(|(c, ((((fx, fy), fz), anchors), keys))| {
                 let mut load = [0.0f64; 3];
-                let mut evaluated = 0;
-                // First, branch-free over the chunk (the compiler vectorises it), which
-                // particles may have come within range since their anchor: most have not.
+                let (mut evaluated, mut skipped) = (0, 0);
                 let r = c * CH..c * CH + fx.len();
                 let (px, py, pz) = (&pos[0][r.clone()], &pos[1][r.clone()], &pos[2][r]);
                 let travel_r = travel as Real;
-                let mut need = [false; CH];
-                for (l, a) in anchors.iter().enumerate() {
-                    let room = a.reach - travel_r;
-                    let d = [px[l] - a.p[0], py[l] - a.p[1], pz[l] - a.p[2]];
-                    let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-                    need[l] = !(room > 0.0 && d2 <= room * room);
-                }
-                for l in 0..fx.len() {
-                    if !need[l] {
+                for (b, key) in keys.iter_mut().enumerate() {
+                    let blk = b * MOTION_BLOCK..((b + 1) * MOTION_BLOCK).min(fx.len());
+                    let moved = motion.map(|m| m.travel[c * (CH / MOTION_BLOCK) + b]);
+                    // The whole block still within its anchors' reach (most far from the
+                    // structure): nothing to read.
+                    if moved.is_some_and(|m| travel + m <= *key) {
+                        skipped += 1;
                         continue;
                     }
-                    let i = c * CH + l;
-                    let a = &mut anchors[l];
-                    let q = [pos[0][i], pos[1][i], pos[2][i]];
-                    let p = [
-                        q[0] as f64 - origin.x,
-                        q[1] as f64 - origin.y,
-                        q[2] as f64 - origin.z,
-                    ];
-                    a.p = q;
-                    // Outside the grid's box grown by the range: culled until it moves the gap.
-                    let mut gap = 0.0f64;
-                    for k in 0..3 {
-                        gap = gap
-                            .max(box_lo[k] - range - p[k])
-                            .max(p[k] - box_hi[k] - range);
+                    // Branch-free over the block (the compiler vectorises it), which
+                    // particles may have come within range since their anchor.
+                    let mut need = [false; MOTION_BLOCK];
+                    for (l, a) in anchors[blk.clone()].iter().enumerate() {
+                        let l = blk.start + l;
+                        let room = a.reach - travel_r;
+                        let d = [px[l] - a.p[0], py[l] - a.p[1], pz[l] - a.p[2]];
+                        let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                        need[l - blk.start] = !(room > 0.0 && d2 <= room * room);
                     }
-                    if gap > 0.0 {
-                        a.reach = reach_down(gap - slack + travel);
-                        continue;
-                    }
-                    if !occupied[grid.cell_of(p)] {
-                        // Culled while it stays in this cell: the distance to its faces (0 in
-                        // the border ring outside the cells, which clamps).
-                        let mut room = f64::INFINITY;
-                        for k in 0..3 {
-                            let t = (p[k] - grid.origin[k]) / grid.cell;
-                            room = if t >= 0.0 && t < grid.dims[k] as f64 {
-                                room.min((t - t.floor()).min(t.floor() + 1.0 - t) * grid.cell)
-                            } else {
-                                0.0
-                            };
+                    for l in blk.clone() {
+                        if !need[l - blk.start] {
+                            continue;
                         }
-                        a.reach = reach_down(room - slack + travel);
-                        continue;
+                        let i = c * CH + l;
+                        let a = &mut anchors[l];
+                        let q = [pos[0][i], pos[1][i], pos[2][i]];
+                        let p = [
+                            q[0] as f64 - origin.x,
+                            q[1] as f64 - origin.y,
+                            q[2] as f64 - origin.z,
+                        ];
+                        a.p = q;
+                        // Outside the grid's box grown by the range: culled until it moves the gap.
+                        let mut gap = 0.0f64;
+                        for k in 0..3 {
+                            gap = gap
+                                .max(box_lo[k] - range - p[k])
+                                .max(p[k] - box_hi[k] - range);
+                        }
+                        if gap > 0.0 {
+                            a.reach = reach_down(gap - slack + travel);
+                            continue;
+                        }
+                        if !occupied[grid.cell_of(p)] {
+                            // Culled while it stays in this cell: the distance to its faces (0 in
+                            // the border ring outside the cells, which clamps).
+                            let mut room = f64::INFINITY;
+                            for k in 0..3 {
+                                let t = (p[k] - grid.origin[k]) / grid.cell;
+                                room = if t >= 0.0 && t < grid.dims[k] as f64 {
+                                    room.min((t - t.floor()).min(t.floor() + 1.0 - t) * grid.cell)
+                                } else {
+                                    0.0
+                                };
+                            }
+                            a.reach = reach_down(room - slack + travel);
+                            continue;
+                        }
+                        evaluated += 1;
+                        let (d, n) = shape.distance_and_normal(DVec3::from_array(p));
+                        a.reach = reach_down(d - range - slack + travel);
+                        if d >= range {
+                            continue;
+                        }
+                        let wall = surface_wall_force(c_sh, dx, range, d);
+                        let other = DVec3::new(fx[l] as f64, fy[l] as f64, fz[l] as f64);
+                        let f = n * exit_limited(wall, n, i, other, vel, sliding, rho, exit);
+                        let f = cap_and_friction(f, i, vel, sliding, cap, mu, rho);
+                        apply_wall_force(f, vi, [&mut fx[l], &mut fy[l], &mut fz[l]], &mut load);
                     }
-                    evaluated += 1;
-                    let (d, n) = shape.distance_and_normal(DVec3::from_array(p));
-                    a.reach = reach_down(d - range - slack + travel);
-                    if d >= range {
-                        continue;
+                    // The block's key: the least room any of its particles has left, in the
+                    // units of travel + motion bound (see `keys`).
+                    if let Some(m) = moved {
+                        let mut room = f64::INFINITY;
+                        for (l, a) in anchors[blk.clone()].iter().enumerate() {
+                            let l = blk.start + l;
+                            let d = [
+                                (px[l] - a.p[0]) as f64,
+                                (py[l] - a.p[1]) as f64,
+                                (pz[l] - a.p[2]) as f64,
+                            ];
+                            let r =
+                                a.reach as f64 - (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+                            if r.is_nan() {
+                                room = f64::NEG_INFINITY;
+                                break;
+                            }
+                            room = room.min(r);
+                        }
+                        *key = room + m - BLOCK_MARGIN;
                     }
-                    let wall = surface_wall_force(c_sh, dx, range, d);
-                    let other = DVec3::new(fx[l] as f64, fy[l] as f64, fz[l] as f64);
-                    let f = n * exit_limited(wall, n, i, other, vel, sliding, rho, exit);
-                    let f = cap_and_friction(f, i, vel, sliding, cap, mu, rho);
-                    apply_wall_force(f, vi, [&mut fx[l], &mut fy[l], &mut fz[l]], &mut load);
                 }
-                (load, evaluated)
+                (load, evaluated, skipped)
             })
             .collect();
         let mut total = [0.0f64; 3];
-        self.evaluated = 0;
-        for (p, e) in partial {
+        (self.evaluated, self.blocks_skipped) = (0, 0);
+        for (p, e, b) in partial {
             for k in 0..3 {
                 total[k] += p[k];
             }
             self.evaluated += e;
+            self.blocks_skipped += b;
         }
         total
     }
@@ -791,11 +840,27 @@ pub struct IceContact {
     grid: Option<CellGrid>,
     /// Fast particles at the last evaluation (searched on their own, see `apply`).
     pub fast: usize,
+    /// Blocks of particles not read at the last evaluation (their motion bound shows that
+    /// none is fast).
+    pub quiet_blocks: usize,
     /// `list` as each particle's partners, for the per-step gather; derived from `list` (built
     /// with it, or at the first evaluation after a resume).
     index: Option<PairIndex>,
-    /// Scratch: the current positions and fast flags (1 or 0), packed per particle.
+    /// Scratch of the rebuilds: the current positions packed per particle (a pair's far end
+    /// then costs one cache line, not three).
     packed: Vec<[Real; 4]>,
+    /// 1 for the particles of `fast_list` (the fast particles of the last evaluation).
+    fast_flag: Vec<u8>,
+    fast_list: Vec<u32>,
+    /// The motion bound at the last rebuild (None after a resume: every particle is then
+    /// checked until the next one).
+    built_travel: Option<Vec<f64>>,
+    /// The pairs of `PdBody::broken_pairs[broken_seen..fresh_scanned]` whose contact the
+    /// bond kernel does not evaluate, in that order.
+    fresh: Vec<(u32, u32)>,
+    fresh_scanned: usize,
+    /// Scratch: each active particle's summed list force and pairs in contact.
+    gathered: Vec<([Real; 3], u32)>,
 }
 
 /// The candidate list as each particle's partners (both ends of every pair), so that each
@@ -808,6 +873,8 @@ struct PairIndex {
     /// Partners of particle i: `partner[start[i]..start[i + 1]]`, in list order.
     start: Vec<u32>,
     partner: Vec<u32>,
+    /// The particles with partners, ascending.
+    active: Vec<u32>,
 }
 
 impl PairIndex {
@@ -830,7 +897,14 @@ impl PairIndex {
                 *at += 1;
             }
         }
-        PairIndex { start, partner }
+        let active = (0..n as u32)
+            .filter(|&i| start[i as usize + 1] > start[i as usize])
+            .collect();
+        PairIndex {
+            start,
+            partner,
+            active,
+        }
     }
 }
 
@@ -859,8 +933,15 @@ impl IceContact {
             broken_tail: Vec::new(),
             grid: None,
             fast: 0,
+            quiet_blocks: 0,
             index: None,
             packed: Vec::new(),
+            fast_flag: vec![0; n],
+            fast_list: Vec::new(),
+            built_travel: None,
+            fresh: Vec::new(),
+            fresh_scanned: 0,
+            gathered: Vec::new(),
         }
     }
 
@@ -878,67 +959,110 @@ impl IceContact {
     /// themselves on a small grid of their current places — and the list's pairs that involve
     /// them are skipped. So the rebuild rate follows the bulk of the ice, not its fastest
     /// particle.
-    pub fn apply(&mut self, body: &mut PdBody, pos: &[Vec<Real>; 3], params: &ContactParams) {
+    pub fn apply(
+        &mut self,
+        body: &mut PdBody,
+        pos: &[Vec<Real>; 3],
+        params: &ContactParams,
+        motion: Option<&MotionBound>,
+    ) {
         let n = body.len();
         let dx = body.lattice.dx;
         let range = 2.0 * params.radius_factor * dx;
         let skin = params.skin_factor * dx;
         let half2 = (0.5 * skin * 0.5 * skin) as Real;
-        // One pass packs the current positions per particle (a pair's far end then costs one
-        // cache line, not three) and finds the particles that moved more than half a skin
-        // since the last build ("fast", flagged 1 in the fourth lane), in index order.
-        const CH: usize = 4096;
-        let built = &self.built_at;
         let first = self.rebuilds == 0;
-        self.packed.resize(n, [0.0; 4]);
-        let fast: Vec<u32> = self
-            .packed
-            .par_chunks_mut(CH)
-            .enumerate()
-            .flat_map_iter(|(c, out)| {
-                let r = c * CH..c * CH + out.len();
-                let (px, py, pz) = (&pos[0][r.clone()], &pos[1][r.clone()], &pos[2][r.clone()]);
-                let (bx, by, bz) = (&built[0][r.clone()], &built[1][r.clone()], &built[2][r]);
-                let mut moved = Vec::new();
-                for (l, q) in out.iter_mut().enumerate() {
-                    let d = [px[l] - bx[l], py[l] - by[l], pz[l] - bz[l]];
-                    // A NaN displacement (never built) counts as moved.
-                    let m2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-                    let fast = !first && (m2 > half2 || m2.is_nan());
-                    if fast {
-                        moved.push((c * CH + l) as u32);
-                    }
-                    *q = [px[l], py[l], pz[l], if fast { 1.0 } else { 0.0 }];
-                }
-                moved
-            })
-            .collect();
-        let fast_limit = 256.max(n / 64);
-        let fast = if first || fast.len() > fast_limit {
-            let t = std::time::Instant::now();
-            self.rebuild(body, pos, range, skin);
-            self.rebuild_s += t.elapsed().as_secs_f64();
-            if !fast.is_empty() {
-                self.packed.par_iter_mut().for_each(|q| q[3] = 0.0);
-            }
+        if self.fast_flag.len() != n {
+            self.fast_flag = vec![0; n];
+        }
+        for &i in &self.fast_list {
+            self.fast_flag[i as usize] = 0;
+        }
+        // The particles that moved more than half a skin since the last build ("fast"), in
+        // index order. A block whose motion bound has grown less than that since the build
+        // holds none and is not read.
+        let motion = motion.filter(|m| m.travel.len() == n.div_ceil(MOTION_BLOCK));
+        let quiet = match (motion, &self.built_travel) {
+            (Some(m), Some(bt)) if bt.len() == m.travel.len() => Some((m, bt)),
+            _ => None,
+        };
+        let half_skin = 0.5 * skin - BLOCK_MARGIN;
+        let quiet_block = |b: usize| quiet.is_some_and(|(m, bt)| m.travel[b] - bt[b] <= half_skin);
+        self.quiet_blocks = if first {
+            0
+        } else {
+            (0..n.div_ceil(MOTION_BLOCK))
+                .into_par_iter()
+                .filter(|&b| quiet_block(b))
+                .count()
+        };
+        let built = &self.built_at;
+        let fast: Vec<u32> = if first {
             Vec::new()
         } else {
+            (0..n.div_ceil(MOTION_BLOCK))
+                .into_par_iter()
+                .with_min_len(64)
+                .flat_map_iter(|b| {
+                    let r = if quiet_block(b) {
+                        0..0
+                    } else {
+                        b * MOTION_BLOCK..((b + 1) * MOTION_BLOCK).min(n)
+                    };
+                    r.filter(|&i| {
+                        let d = [
+                            pos[0][i] - built[0][i],
+                            pos[1][i] - built[1][i],
+                            pos[2][i] - built[2][i],
+                        ];
+                        // A NaN displacement counts as moved.
+                        let m2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                        m2 > half2 || m2.is_nan()
+                    })
+                    .map(|i| i as u32)
+                })
+                .collect()
+        };
+        let fast_limit = 256.max(n / 64);
+        self.fast_list = if first || fast.len() > fast_limit {
+            let t = std::time::Instant::now();
+            self.rebuild(body, pos, range, skin, motion);
+            self.rebuild_s += t.elapsed().as_secs_f64();
+            Vec::new()
+        } else {
+            for &i in &fast {
+                self.fast_flag[i as usize] = 1;
+            }
             fast
         };
+        // Bonds broken since the rebuild whose contact the list does not hold and the bond
+        // kernel does not evaluate: gathered as they break (each broken pair is looked at
+        // once), checked every step until the next rebuild takes them in.
+        if self.fresh_scanned < self.broken_seen {
+            // After a resume (derived state): from the last rebuild on.
+            self.fresh.clear();
+            self.fresh_scanned = self.broken_seen;
+        }
+        let new = &body.broken_pairs[self.fresh_scanned.min(body.broken_pairs.len())..];
+        self.fresh.extend(
+            new.iter()
+                .filter(|&&(i, j)| !body.contact_in_kernel(i as usize, j as usize)),
+        );
+        self.fresh_scanned = body.broken_pairs.len();
         let c_sh = params.stiffness_factor * body.micro_modulus;
         let vj = body.lattice.volume();
         let range2 = (range * range) as Real;
         // c_sh (1 − r/R)/r · V_j = c_sh V_j (1/r − 1/R), in the lattice's precision.
         let k_sh = (c_sh * vj) as Real;
         let inv_range = (1.0 / range) as Real;
-        // The fast flags are the packed positions' fourth lane.
-        let is_fast = |i: usize| self.packed[i][3] != 0.0;
+        let flags = &self.fast_flag;
+        let is_fast = |i: usize| flags[i] != 0;
         let skip = |i: u32, j: u32| is_fast(i as usize) || is_fast(j as usize);
         // The force density factor of Eq. 10 at squared distance r2 < R².
         let factor = |r2: Real| k_sh * (1.0 / r2.sqrt() - inv_range);
-        let packed = &self.packed;
+        let at = |i: usize| [pos[0][i], pos[1][i], pos[2][i]];
         let pair_force = |i: usize, j: usize| -> Option<[Real; 3]> {
-            let (a, b) = (packed[i], packed[j]);
+            let (a, b) = (at(i), at(j));
             let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
             let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
             if r2 >= range2 || r2 == 0.0 {
@@ -947,8 +1071,8 @@ impl IceContact {
             let s = factor(r2);
             Some([d[0] * s, d[1] * s, d[2] * s])
         };
-        // The list's pairs: each particle sums the forces of its partners (the list is indexed
-        // at its rebuild, or here after a resume).
+        // The list's pairs: each particle with partners sums the forces of its own (the list
+        // is indexed at its rebuild, or here after a resume).
         if self.index.is_none() {
             // A list read back from a checkpoint of a run without the kernel's contact holds
             // the nearest-neighbour pairs too (a no-op otherwise).
@@ -956,61 +1080,58 @@ impl IceContact {
                 .retain(|&(i, j)| !body.contact_in_kernel(i as usize, j as usize));
             self.index = Some(PairIndex::new(&self.list, n));
         }
-        let in_contact: usize = {
-            let index = self.index.as_ref().expect("indexed above");
-            let [bx, by, bz] = body.force.split_mut();
-            bx.par_chunks_mut(CH)
-                .zip(by.par_chunks_mut(CH))
-                .zip(bz.par_chunks_mut(CH))
-                .enumerate()
-                .map(|(c, ((bx, by), bz))| {
-                    let mut count = 0;
-                    for l in 0..bx.len() {
-                        let i = c * CH + l;
-                        let (a, b) = (index.start[i] as usize, index.start[i + 1] as usize);
-                        if a == b {
-                            continue;
-                        }
-                        let p = packed[i];
-                        let mut acc = [0.0 as Real; 3];
-                        for &j in &index.partner[a..b] {
-                            let q = packed[j as usize];
-                            let d = [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
-                            let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-                            // Branch-free (about half the candidates touch, so a branch would
-                            // be mispredicted half the time): the force factor is computed for
-                            // all and selected. Pairs with a fast end are left to the fast
-                            // particles' own search.
-                            let touching = (r2 < range2) & (r2 > 0.0) & (p[3] + q[3] == 0.0);
-                            let s = factor(r2);
-                            let s = if touching { s } else { 0.0 };
-                            count += (touching & (i < j as usize)) as usize;
-                            for (a, d) in acc.iter_mut().zip(d) {
-                                *a += d * s;
-                            }
-                        }
-                        bx[l] += acc[0];
-                        by[l] += acc[1];
-                        bz[l] += acc[2];
+        let index = self.index.as_ref().expect("indexed above");
+        index
+            .active
+            .par_iter()
+            .with_min_len(256)
+            .map(|&i| {
+                let i = i as usize;
+                let (a, b) = (index.start[i] as usize, index.start[i + 1] as usize);
+                let p = at(i);
+                let fast_i = is_fast(i);
+                let mut acc = [0.0 as Real; 3];
+                let mut count = 0u32;
+                for &j in &index.partner[a..b] {
+                    let q = at(j as usize);
+                    let d = [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
+                    let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                    // Branch-free (about half the candidates touch, so a branch would be
+                    // mispredicted half the time): the force factor is computed for all and
+                    // selected. Pairs with a fast end are left to the fast particles' own
+                    // search.
+                    let touching = (r2 < range2) & (r2 > 0.0) & !fast_i & !is_fast(j as usize);
+                    let s = factor(r2);
+                    let s = if touching { s } else { 0.0 };
+                    count += (touching & (i < j as usize)) as u32;
+                    for (a, d) in acc.iter_mut().zip(d) {
+                        *a += d * s;
                     }
-                    count
-                })
-                .sum()
-        };
-        // Bonds broken since the rebuild, and the fast particles' pairs: few, summed in order.
-        let fresh = &body.broken_pairs[self.broken_seen.min(body.broken_pairs.len())..];
-        let mut forces: Vec<Vec<(u32, u32, [Real; 3])>> = fresh
+                }
+                (acc, count)
+            })
+            .collect_into_vec(&mut self.gathered);
+        let mut in_contact = 0usize;
+        for (&i, &(acc, count)) in index.active.iter().zip(&self.gathered) {
+            let i = i as usize;
+            for (k, a) in acc.iter().enumerate() {
+                body.force[k][i] += a;
+            }
+            in_contact += count as usize;
+        }
+        // The fresh pairs and the fast particles' pairs: few, summed in order.
+        let mut forces: Vec<Vec<(u32, u32, [Real; 3])>> = self
+            .fresh
             .par_chunks(8192)
             .map(|chunk| {
                 chunk
                     .iter()
-                    .filter(|&&(i, j)| {
-                        !skip(i, j) && !body.contact_in_kernel(i as usize, j as usize)
-                    })
+                    .filter(|&&(i, j)| !skip(i, j))
                     .filter_map(|&(i, j)| pair_force(i as usize, j as usize).map(|f| (i, j, f)))
                     .collect()
             })
             .collect();
+        let fast = &self.fast_list;
         if !fast.is_empty() {
             if self.grid.is_none() {
                 // After a resume: the grid of the last rebuild, from the places it was built at.
@@ -1074,13 +1195,29 @@ impl IceContact {
 
     /// Rebuilds the candidate list: unbonded pairs closer than `range + skin`, sorted by
     /// (i, j) so that the per-step pass walks the particle arrays in order.
-    fn rebuild(&mut self, body: &PdBody, pos: &[Vec<Real>; 3], range: f64, skin: f64) {
+    fn rebuild(
+        &mut self,
+        body: &PdBody,
+        pos: &[Vec<Real>; 3],
+        range: f64,
+        skin: f64,
+        motion: Option<&MotionBound>,
+    ) {
         let n = body.len();
         let reach = range + skin;
         let reach2 = (reach * reach) as Real;
-        // The positions as `apply` packed them just before (one cache line per particle).
+        // The positions packed one cache line per particle, for the distance checks.
+        self.packed.resize(n, [0.0; 4]);
+        self.packed
+            .par_chunks_mut(4096)
+            .enumerate()
+            .for_each(|(c, out)| {
+                for (l, q) in out.iter_mut().enumerate() {
+                    let i = c * 4096 + l;
+                    *q = [pos[0][i], pos[1][i], pos[2][i], 0.0];
+                }
+            });
         let packed = &self.packed;
-        debug_assert_eq!(packed.len(), n);
         let close = |i: usize, j: usize| {
             let (a, b) = (packed[i], packed[j]);
             let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
@@ -1186,9 +1323,13 @@ impl IceContact {
         self.list = list;
         self.grid = Some(grid);
         self.broken_seen = body.broken_pairs.len();
+        // The list holds the fresh pairs now.
+        self.fresh.clear();
+        self.fresh_scanned = self.broken_seen;
         for k in 0..3 {
             self.built_at[k].copy_from_slice(&pos[k]);
         }
+        self.built_travel = motion.map(|m| m.travel.clone());
         self.rebuilds += 1;
     }
 }

@@ -77,28 +77,164 @@ pub fn kick(body: &mut PdBody, bc: &BoundaryGroups, dt: f64) {
     update(body, bc, dt, false);
 }
 
-fn update(body: &mut PdBody, bc: &BoundaryGroups, dt: f64, drift: bool) {
-    let inv_rho = (1.0 / body.pmb.density) as Real;
-    let hdt = (0.5 * dt) as Real;
-    let dtr = dt as Real;
-    // Per-group tables indexed by the u8 group id (256 entries, so no bounds checks): whether
-    // the group moves freely, and its prescribed velocity. The loop is branch-free (selects),
-    // so the compiler vectorises it also in chunks holding fixed particles.
-    let mut free = [true; 256];
-    let mut vel = [[0.0 as Real; 256]; 3];
-    for (g, b) in bc.table.iter().enumerate() {
-        match b {
-            Boundary::Free => {}
-            Boundary::Fixed => free[g] = false,
-            Boundary::Velocity(v) => {
-                free[g] = false;
-                for k in 0..3 {
-                    vel[k][g] = v[k] as Real;
+/// Particles per block of the [`MotionBound`]: 16, one AVX-512 chunk of a lattice row.
+pub const MOTION_BLOCK: usize = 16;
+
+/// An upper bound on how far the particles of each block (particles `16b..16b + 16` in index
+/// order) have moved: `travel[b]` grows at every drift by the largest displacement of a
+/// particle of block b in that step, its rounding included. So between two instants no
+/// particle of block b has moved more than the growth of `travel[b]`, and a contact search
+/// can skip a whole block from 16 bytes instead of reading its particles. Derived state: a
+/// fresh one (after a resume) only makes the searches look at every particle once more.
+#[derive(Clone, Debug, Default)]
+pub struct MotionBound {
+    pub travel: Vec<f64>,
+}
+
+impl MotionBound {
+    pub fn new(n: usize) -> Self {
+        MotionBound {
+            travel: vec![0.0; n.div_ceil(MOTION_BLOCK)],
+        }
+    }
+
+    /// Grows the bound by the move of every particle from `before` to `after` (positions),
+    /// for callers that move particles by other means than [`kick_drift_tracked`].
+    pub fn advance(&mut self, before: &[Vec<Real>; 3], after: &[Vec<Real>; 3]) {
+        let n = before[0].len();
+        if self.travel.len() != n.div_ceil(MOTION_BLOCK) {
+            *self = MotionBound::new(n);
+        }
+        for (b, t) in self.travel.iter_mut().enumerate() {
+            let mut m = 0.0f64;
+            for i in b * MOTION_BLOCK..((b + 1) * MOTION_BLOCK).min(n) {
+                let d2: f64 = (0..3)
+                    .map(|k| (after[k][i] as f64 - before[k][i] as f64).powi(2))
+                    .sum();
+                m = if d2.is_nan() {
+                    f64::INFINITY
+                } else {
+                    m.max(d2)
+                };
+            }
+            *t += m.sqrt() * (1.0 + 1e-9);
+        }
+    }
+}
+
+/// [`kick_drift`], and in the same pass over the particles the current positions
+/// `pos = xref + u` and the growth of the motion bound.
+pub fn kick_drift_tracked(
+    body: &mut PdBody,
+    bc: &BoundaryGroups,
+    dt: f64,
+    xref: &[Vec<Real>; 3],
+    pos: &mut [Vec<Real>; 3],
+    motion: &mut MotionBound,
+) {
+    let tables = GroupTables::new(bc, body.pmb.density);
+    let n = body.len();
+    if motion.travel.len() != n.div_ceil(MOTION_BLOCK) {
+        *motion = MotionBound::new(n);
+    }
+    let [ux, uy, uz] = body.u.split_mut();
+    let [vx, vy, vz] = body.v.split_mut();
+    let [px, py, pz] = pos;
+    let f = &body.force;
+    ux.par_chunks_mut(CH)
+        .zip(uy.par_chunks_mut(CH))
+        .zip(uz.par_chunks_mut(CH))
+        .zip(vx.par_chunks_mut(CH))
+        .zip(vy.par_chunks_mut(CH))
+        .zip(vz.par_chunks_mut(CH))
+        .zip(px.par_chunks_mut(CH))
+        .zip(py.par_chunks_mut(CH))
+        .zip(pz.par_chunks_mut(CH))
+        .zip(motion.travel.par_chunks_mut(CH / MOTION_BLOCK))
+        .enumerate()
+        .for_each(
+            |(ci, (((((((((ux, uy), uz), vx), vy), vz), px), py), pz), travel))| {
+                let base = ci * CH;
+                let (mut u, mut v) = ([ux, uy, uz], [vx, vy, vz]);
+                update_chunk::<true>(&tables, bc, f, base, &mut u, &mut v, dt);
+                for (k, p) in [px, py, pz].into_iter().enumerate() {
+                    let x = &xref[k][base..base + p.len()];
+                    for ((p, x), u) in p.iter_mut().zip(x).zip(u[k].iter()) {
+                        *p = x + u;
+                    }
+                }
+                // The displacement of this step is fl(u + fl(v·dt)) − u: at most
+                // |v|·dt (1 + 2⁻²⁴) + 2⁻²⁴ |u_new| per particle (the f32 rounding of the product
+                // and of the sum), bounded here with margins for the f32 norms.
+                for (b, t) in travel.iter_mut().enumerate() {
+                    let r = b * MOTION_BLOCK..((b + 1) * MOTION_BLOCK).min(u[0].len());
+                    let v2 = max_norm2(&v, r.clone());
+                    let u2 = max_norm2(&u, r);
+                    let step = (v2 as f64).sqrt() * dt * (1.0 + 1e-5)
+                        + (u2 as f64).sqrt() * (1.0 + 1e-5) * 2f64.powi(-22);
+                    // A non-finite speed makes the bound infinite: nothing is skipped.
+                    *t += if step.is_finite() {
+                        step
+                    } else {
+                        f64::INFINITY
+                    };
+                }
+            },
+        );
+}
+
+/// The largest |a_l|² over the particles `r` (NaN if any is NaN). Compared as bit patterns,
+/// which order non-negative floats (NaN above +∞), so the reduction vectorises.
+#[inline]
+fn max_norm2(a: &[&mut [Real]; 3], r: std::ops::Range<usize>) -> Real {
+    let (x, y, z) = (&a[0][r.clone()], &a[1][r.clone()], &a[2][r]);
+    let bits = x
+        .iter()
+        .zip(y)
+        .zip(z)
+        .map(|((x, y), z)| (x * x + y * y + z * z).to_bits())
+        .max()
+        .unwrap_or(0);
+    Real::from_bits(bits)
+}
+
+/// Particles per parallel chunk of the updates (a multiple of [`MOTION_BLOCK`]).
+const CH: usize = 4096;
+
+/// Per-group tables indexed by the u8 group id (256 entries, so no bounds checks): whether
+/// the group moves freely, and its prescribed velocity.
+struct GroupTables {
+    inv_rho: Real,
+    free: [bool; 256],
+    vel: [[Real; 256]; 3],
+}
+
+impl GroupTables {
+    fn new(bc: &BoundaryGroups, density: f64) -> Self {
+        let mut free = [true; 256];
+        let mut vel = [[0.0 as Real; 256]; 3];
+        for (g, b) in bc.table.iter().enumerate() {
+            match b {
+                Boundary::Free => {}
+                Boundary::Fixed => free[g] = false,
+                Boundary::Velocity(v) => {
+                    free[g] = false;
+                    for k in 0..3 {
+                        vel[k][g] = v[k] as Real;
+                    }
                 }
             }
         }
+        GroupTables {
+            inv_rho: (1.0 / density) as Real,
+            free,
+            vel,
+        }
     }
-    const CH: usize = 4096;
+}
+
+fn update(body: &mut PdBody, bc: &BoundaryGroups, dt: f64, drift: bool) {
+    let tables = GroupTables::new(bc, body.pmb.density);
     let [ux, uy, uz] = body.u.split_mut();
     let [vx, vy, vz] = body.v.split_mut();
     let f = &body.force;
@@ -110,38 +246,60 @@ fn update(body: &mut PdBody, bc: &BoundaryGroups, dt: f64, drift: bool) {
         .zip(vz.par_chunks_mut(CH))
         .enumerate()
         .for_each(|(ci, (((((ux, uy), uz), vx), vy), vz))| {
-            let base = ci * CH;
-            let g = &bc.group[base..base + ux.len()];
-            let (u, v) = ([ux, uy, uz], [vx, vy, vz]);
-            // Runs of one group: each a plain slice loop the compiler vectorises.
-            let mut a = 0;
-            while a < g.len() {
-                let id = g[a];
-                let len = g[a..].iter().position(|&x| x != id).unwrap_or(g.len() - a);
-                let b = a + len;
-                for k in 0..3 {
-                    let (uk, vk) = (&mut u[k][a..b], &mut v[k][a..b]);
-                    if free[id as usize] {
-                        let fk = &f[k][base + a..base + b];
-                        for ((u, v), f) in uk.iter_mut().zip(vk.iter_mut()).zip(fk) {
-                            *v += *f * inv_rho * hdt;
-                            if drift {
-                                *u += *v * dtr;
-                            }
-                        }
-                    } else {
-                        let vp = vel[k][id as usize];
-                        for (u, v) in uk.iter_mut().zip(vk.iter_mut()) {
-                            *v = vp;
-                            if drift {
-                                *u += *v * dtr;
-                            }
-                        }
-                    }
-                }
-                a = b;
+            let (mut u, mut v) = ([ux, uy, uz], [vx, vy, vz]);
+            if drift {
+                update_chunk::<true>(&tables, bc, f, ci * CH, &mut u, &mut v, dt);
+            } else {
+                update_chunk::<false>(&tables, bc, f, ci * CH, &mut u, &mut v, dt);
             }
         });
+}
+
+/// The Verlet update of the particles `base..base + u[0].len()`. The loop is branch-free
+/// (selects), so the compiler vectorises it also in chunks holding fixed particles.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn update_chunk<const DRIFT: bool>(
+    tables: &GroupTables,
+    bc: &BoundaryGroups,
+    f: &crate::bonds::Field3,
+    base: usize,
+    u: &mut [&mut [Real]; 3],
+    v: &mut [&mut [Real]; 3],
+    dt: f64,
+) {
+    let inv_rho = tables.inv_rho;
+    let hdt = (0.5 * dt) as Real;
+    let dtr = dt as Real;
+    let g = &bc.group[base..base + u[0].len()];
+    // Runs of one group: each a plain slice loop the compiler vectorises.
+    let mut a = 0;
+    while a < g.len() {
+        let id = g[a];
+        let len = g[a..].iter().position(|&x| x != id).unwrap_or(g.len() - a);
+        let b = a + len;
+        for k in 0..3 {
+            let (uk, vk) = (&mut u[k][a..b], &mut v[k][a..b]);
+            if tables.free[id as usize] {
+                let fk = &f[k][base + a..base + b];
+                for ((u, v), f) in uk.iter_mut().zip(vk.iter_mut()).zip(fk) {
+                    *v += *f * inv_rho * hdt;
+                    if DRIFT {
+                        *u += *v * dtr;
+                    }
+                }
+            } else {
+                let vp = tables.vel[k][id as usize];
+                for (u, v) in uk.iter_mut().zip(vk.iter_mut()) {
+                    *v = vp;
+                    if DRIFT {
+                        *u += *v * dtr;
+                    }
+                }
+            }
+        }
+        a = b;
+    }
 }
 
 /// What a static problem adds to the bond forces during dynamic relaxation.
@@ -613,5 +771,90 @@ impl RateEstimate {
         // An overdamped mode decays at r = c/2 − sqrt(c²/4 − ω²), so ω² = r (c − r); 20%
         // above critical keeps it from oscillating when ω is slightly underestimated.
         Some(1.2 * 2.0 * (r * (cbar - r)).sqrt())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bonds::SurfaceCorrection;
+    use crate::lattice::{Lattice, PartialVolume};
+    use crate::material::Pmb;
+
+    /// The tracked drift is the plain drift (bit for bit), writes x + u, and its motion bound
+    /// covers every particle's true displacement (measured in f64) without exceeding the sum of
+    /// the per-step maxima by more than its margins.
+    #[test]
+    fn tracked_drift_matches_the_plain_drift_and_bounds_the_motion() {
+        let dx = 0.1;
+        let lattice = Lattice::new([37, 5, 3], dx, [0.0; 3]);
+        let mk = || {
+            PdBody::new(
+                lattice.clone(),
+                Pmb::paper_ice(3.015 * dx),
+                PartialVolume::Off,
+                SurfaceCorrection::Off,
+            )
+        };
+        let (mut a, mut b) = (mk(), mk());
+        let n = a.len();
+        let mut bc = BoundaryGroups::free(n);
+        bc.add(Boundary::Velocity([0.3, 0.0, -0.1]), |i| i % 37 == 0);
+        bc.add(Boundary::Fixed, |i| i % 37 == 36);
+        // Smooth forces and velocities that differ from block to block, one block fast.
+        for i in 0..n {
+            for k in 0..3 {
+                let v = ((i * (k + 3)) as f64 * 0.37).sin() * if i / 16 == 4 { 40.0 } else { 0.5 };
+                a.v[k][i] = v as Real;
+                b.v[k][i] = v as Real;
+                let f = ((i + 7 * k) as f64 * 0.11).cos() * 1e6;
+                a.force[k][i] = f as Real;
+                b.force[k][i] = f as Real;
+            }
+        }
+        let xref: [Vec<Real>; 3] =
+            std::array::from_fn(|k| (0..n).map(|i| lattice.position(i)[k] as Real).collect());
+        let mut pos = xref.clone();
+        let mut motion = MotionBound::new(n);
+        let dt = 1e-4;
+        let start: [Vec<f64>; 3] = std::array::from_fn(|_| vec![0.0; n]);
+        let mut per_step_max = vec![0.0f64; motion.travel.len()];
+        for _ in 0..200 {
+            let before: [Vec<Real>; 3] = std::array::from_fn(|k| a.u[k].to_vec());
+            kick_drift_tracked(&mut a, &bc, dt, &xref, &mut pos, &mut motion);
+            kick_drift(&mut b, &bc, dt);
+            for blk in 0..per_step_max.len() {
+                let mut m = 0.0f64;
+                for i in blk * MOTION_BLOCK..((blk + 1) * MOTION_BLOCK).min(n) {
+                    let d2: f64 = (0..3)
+                        .map(|k| (a.u[k][i] as f64 - before[k][i] as f64).powi(2))
+                        .sum();
+                    m = m.max(d2.sqrt());
+                }
+                per_step_max[blk] += m;
+            }
+        }
+        for k in 0..3 {
+            for i in 0..n {
+                assert_eq!(a.u[k][i].to_bits(), b.u[k][i].to_bits(), "u[{k}][{i}]");
+                assert_eq!(a.v[k][i].to_bits(), b.v[k][i].to_bits(), "v[{k}][{i}]");
+                assert_eq!(pos[k][i], xref[k][i] + a.u[k][i], "pos[{k}][{i}]");
+            }
+        }
+        for (blk, &t) in motion.travel.iter().enumerate() {
+            let mut moved = 0.0f64;
+            for i in blk * MOTION_BLOCK..((blk + 1) * MOTION_BLOCK).min(n) {
+                let d2: f64 = (0..3)
+                    .map(|k| (a.u[k][i] as f64 - start[k][i]).powi(2))
+                    .sum();
+                moved = moved.max(d2.sqrt());
+            }
+            assert!(moved <= t, "block {blk}: moved {moved} m, bound {t} m");
+            let tight = per_step_max[blk];
+            assert!(
+                t <= tight * (1.0 + 1e-4) + 1e-9,
+                "block {blk}: bound {t} m against {tight} m of per-step maxima"
+            );
+        }
     }
 }

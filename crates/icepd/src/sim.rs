@@ -8,14 +8,13 @@ use crate::checkpoint::{self, CheckpointError, Decoder, Encoder};
 use crate::contact::{self, IceContact, StructureContact, StructureParticles};
 use crate::empirical::{lindqvist, LindqvistInput};
 use crate::forces;
-use crate::integrator::{self, Boundary, BoundaryGroups};
+use crate::integrator::{self, Boundary, BoundaryGroups, MotionBound};
 use crate::lattice::Lattice;
 use crate::material::Pmb;
 use crate::output::{self, CsvWriter, FloatFormat, PvdWriter, VtuFrame};
 use crate::record::{RunInfo, RunRecord};
 use crate::scenario::{Edge, Scenario};
 use glam::DVec3;
-use rayon::prelude::*;
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -35,6 +34,8 @@ pub struct Simulation {
     pub xref: [Vec<Real>; 3],
     /// Current positions (m), refreshed each step.
     pub pos: [Vec<Real>; 3],
+    /// How far each block of particles has moved (a bound), for the contact searches' skips.
+    pub motion: MotionBound,
     pub dt: f64,
     pub stable_dt: f64,
     pub step: u64,
@@ -233,6 +234,7 @@ impl Simulation {
             structure_particles,
             xref,
             pos,
+            motion: MotionBound::new(n),
             dt,
             stable_dt,
             step: 0,
@@ -273,23 +275,20 @@ impl Simulation {
     pub fn step(&mut self) -> [f64; 3] {
         let dt = self.dt;
         let t0 = Instant::now();
-        integrator::kick_drift(&mut self.ice, &self.bc, dt);
+        // The drift also writes the current positions x + u and the motion bound.
+        integrator::kick_drift_tracked(
+            &mut self.ice,
+            &self.bc,
+            dt,
+            &self.xref,
+            &mut self.pos,
+            &mut self.motion,
+        );
         self.time += dt;
         self.step += 1;
         let t1 = Instant::now();
         self.ice.compute_bond_forces();
         let t2 = Instant::now();
-        for k in 0..3 {
-            let (p, x, u) = (&mut self.pos[k], &self.xref[k], &self.ice.u[k]);
-            p.par_chunks_mut(8192)
-                .zip(x.par_chunks(8192))
-                .zip(u.par_chunks(8192))
-                .for_each(|((p, x), u)| {
-                    for ((p, x), u) in p.iter_mut().zip(x).zip(u) {
-                        *p = x + u;
-                    }
-                });
-        }
         forces::add_gravity_buoyancy(&mut self.ice, &self.xref[2], &self.scenario.water);
         if let Some(e) = &mut self.exposure {
             e.update(&self.ice);
@@ -318,14 +317,19 @@ impl Simulation {
         let dt = self.dt;
         let t_start = Instant::now();
         if self.scenario.contact.ice_ice {
-            self.ice_contact
-                .apply(&mut self.ice, &self.pos, &self.scenario.contact);
+            self.ice_contact.apply(
+                &mut self.ice,
+                &self.pos,
+                &self.scenario.contact,
+                Some(&self.motion),
+            );
         }
         let t_ice = Instant::now();
         let origin = self.structure.origin_at(self.time);
         self.load = self.structure_contact.apply(
             &mut self.ice,
             &self.pos,
+            Some(&self.motion),
             &self.structure_particles,
             Some(&self.structure.shape),
             origin,

@@ -5,6 +5,7 @@
 
 use icepd::bonds::{PdBody, Real, SurfaceCorrection};
 use icepd::contact::{ContactParams, IceContact};
+use icepd::integrator::MotionBound;
 use icepd::lattice::{Lattice, PartialVolume};
 use icepd::material::Pmb;
 
@@ -90,6 +91,9 @@ fn verlet_list_contact_matches_brute_force_over_all_pairs() {
     let mut total_pairs = 0;
     let mut rebuilds_seen = 0;
     let mut fast_steps = 0;
+    let mut motion = MotionBound::new(n);
+    let mut last = positions(&l, &body);
+    let mut quiet = 0;
     for step in 0..60 {
         // Drift: everyone jitters by up to 0.004 dx per step; thrown particles fly along +x
         // at 0.06 dx per step, so the list is rebuilt often and reused in between.
@@ -116,8 +120,11 @@ fn verlet_list_contact_matches_brute_force_over_all_pairs() {
             }
         }
         let pos = positions(&l, &body);
+        motion.advance(&last, &pos);
+        last = pos.clone();
         body.force.fill(0.0);
-        contact.apply(&mut body, &pos, &params);
+        contact.apply(&mut body, &pos, &params, Some(&motion));
+        quiet += contact.quiet_blocks;
         let (fref, pairs) = brute_force(&body, &pos, &params);
         assert_eq!(contact.pairs, pairs, "step {step}: pairs in contact");
         total_pairs += pairs;
@@ -140,7 +147,11 @@ fn verlet_list_contact_matches_brute_force_over_all_pairs() {
         }
     }
     println!(
-        "{total_pairs} contact pairs over 60 steps, {rebuilds_seen} rebuilds, {fast_steps} steps with fast particles searched on their own"
+        "{total_pairs} contact pairs over 60 steps, {rebuilds_seen} rebuilds, {fast_steps} steps with fast particles searched on their own, {quiet} quiet blocks not read"
+    );
+    assert!(
+        quiet > 10,
+        "blocks must be skipped on their motion bound ({quiet})"
     );
     assert!(total_pairs > 500, "the test must exercise contact");
     assert!(
@@ -219,6 +230,8 @@ fn contact_forces_are_bitwise_independent_of_the_thread_count() {
             let params = ContactParams::default();
             let mut bits = Vec::new();
             let mut fast_steps = 0;
+            let mut motion = MotionBound::new(n);
+            let mut last = positions(&l, &body);
             for step in 0..12 {
                 for k in 0..3 {
                     for i in 0..n {
@@ -235,8 +248,10 @@ fn contact_forces_are_bitwise_independent_of_the_thread_count() {
                     }
                 }
                 let pos = positions(&l, &body);
+                motion.advance(&last, &pos);
+                last = pos.clone();
                 body.force.fill(0.0);
-                contact.apply(&mut body, &pos, &params);
+                contact.apply(&mut body, &pos, &params, Some(&motion));
                 fast_steps += (contact.fast > 0) as usize;
                 for k in 0..3 {
                     bits.extend(body.force[k].iter().map(|f| f.to_bits()));
@@ -307,7 +322,7 @@ fn kernel_contact_of_broken_neighbours_matches_the_contact_list() {
         let pos = positions(&l, &body);
         let mut contact = IceContact::new(l.len());
         body.compute_bond_forces();
-        contact.apply(&mut body, &pos, &params);
+        contact.apply(&mut body, &pos, &params, None);
         (body, contact.pairs)
     };
     let (list, list_pairs) = build(false);

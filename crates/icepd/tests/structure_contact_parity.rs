@@ -2,7 +2,8 @@
 //! (`StructureContact`, what a run uses) gives bit for bit the forces and the load of the plain
 //! pass that measures every particle near the hull (`structure_ice_with`), while measuring far
 //! fewer particles. Ice particles wander (a few jump by several contact ranges in one step) and
-//! the bow advances, so bounds run out, are renewed and are broken by jumps.
+//! the bow advances, so bounds run out, are renewed and are broken by jumps; whole blocks far
+//! from the hull are skipped on the motion bound the wander grows.
 #![allow(clippy::needless_range_loop)] // index loops over the three axes read clearest here
 use glam::DVec3;
 use icepd::bodies::{Geometry, Shape, ShipBow, ShipBowConfig};
@@ -10,6 +11,7 @@ use icepd::bonds::{PdBody, Real, SurfaceCorrection};
 use icepd::contact::{
     structure_ice_with, ContactParams, Sliding, StructureContact, StructureParticles,
 };
+use icepd::integrator::MotionBound;
 use icepd::lattice::{Lattice, PartialVolume};
 use icepd::material::Pmb;
 
@@ -76,7 +78,10 @@ fn bounded_structure_contact_matches_the_plain_pass() {
     let velocity = DVec3::new(1.5, 0.0, 0.0);
     let dt = 2e-3;
     let mut bounded = StructureContact::new(n);
+    // The bound on each block's motion, as the drift keeps it (here from the wander below).
+    let mut motion = MotionBound::new(n);
     let (mut touching_steps, mut measured, mut plain_measured) = (0, 0usize, 0usize);
+    let mut skipped = 0usize;
     for step in 0..300 {
         let time = step as f64 * dt;
         // The stem starts 1 m short of the sheet's centre and sails 0.9 m.
@@ -87,6 +92,7 @@ fn bounded_structure_contact_matches_the_plain_pass() {
         let la = bounded.apply(
             &mut a,
             &pos,
+            Some(&motion),
             &sp,
             Some(&shape),
             origin,
@@ -110,6 +116,7 @@ fn bounded_structure_contact_matches_the_plain_pass() {
             touching_steps += 1;
         }
         measured += bounded.evaluated;
+        skipped += bounded.blocks_skipped;
         // What the plain pass measures: every particle in an occupied cell near the hull.
         plain_measured += (0..n)
             .filter(|&i| {
@@ -118,17 +125,26 @@ fn bounded_structure_contact_matches_the_plain_pass() {
             })
             .count();
         // Wander: small random steps, and every 7th step a few particles jump 3 ranges.
+        let before = pos.clone();
         for i in 0..n {
             let jump = if step % 7 == 0 && i % 97 == 0 {
                 3.0 * DX
             } else {
-                0.01
+                0.002
             };
             for k in 0..3 {
                 pos[k][i] += (jump * rng.next()) as Real;
             }
+            // And the sheet streams towards the bow, so that the bounds are consumed at the
+            // rate the motion bound grows (a bound too small would miss contacts).
+            pos[0][i] -= 0.008;
         }
+        motion.advance(&before, &pos);
     }
+    assert!(
+        skipped > 3000,
+        "{skipped} blocks skipped whole over 300 steps: the block bound must be exercised"
+    );
     assert!(
         touching_steps > 200,
         "the bow touched the ice on {touching_steps} steps"
