@@ -908,14 +908,17 @@ impl PairIndex {
     }
 }
 
-/// The ice–ice search grid over the places `at`, cells at least `reach` wide.
+/// The ice–ice search grid over the places `at`, cells at least `reach` wide. Up to 8 cells
+/// per particle: late in a ship run fragments spread the box to ~60 × 50 × 8 m, and with 2 per
+/// particle the cells grew to twice the reach (8× the candidates per search; rebuild searches
+/// 51 → 27 ms late in paper 5.1 with 8, for 6 MB of cell starts).
 fn rebuild_grid(at: &[Vec<Real>; 3], reach: f64) -> CellGrid {
     let n = at[0].len();
     CellGrid::build_trimmed(
         n,
         |i| [at[0][i] as f64, at[1][i] as f64, at[2][i] as f64],
         reach,
-        2 * n + 1024,
+        8 * n + 1024,
         1e-3,
     )
 }
