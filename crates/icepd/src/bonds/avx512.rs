@@ -87,8 +87,6 @@ unsafe fn chunk_bits(words: *const u64, c: usize) -> __mmask16 {
 struct Consts {
     xi: [__m512; 3],
     two_xi: [__m512; 3],
-    inv_len2: __m512,
-    coef_over_len: __m512,
     len: __m512,
     inv_len: __m512,
     coef: __m512,
@@ -108,8 +106,6 @@ unsafe fn consts(o: &OffsetConst) -> Consts {
             _mm512_set1_ps(2.0 * o.xi[1]),
             _mm512_set1_ps(2.0 * o.xi[2]),
         ],
-        inv_len2: _mm512_set1_ps(o.inv_len * o.inv_len),
-        coef_over_len: _mm512_set1_ps(o.coef * o.inv_len),
         len: _mm512_set1_ps(o.len),
         inv_len: _mm512_set1_ps(o.inv_len),
         coef: _mm512_set1_ps(o.coef),
@@ -187,11 +183,34 @@ unsafe fn bond16<const CORR: bool>(
 /// lanes.
 type Pending = (*mut u64, usize, isize, isize, __mmask16);
 
-/// Limits of the bond-based series kernel in ν = (|y|² − |ξ|²)/|ξ|² = 2s + s².
+/// Per-offset constants of the series kernel, in the unscaled numerator
+/// q = |y|² − |ξ|² = |ξ|² ν (ν = 2s + s²): the limits of the intact test, and the coefficients
+/// of the force factor (c wV/|ξ|)·φ(ν) = q·(b0 + b1 q + b2 q² + b3 q³), so that neither ν nor
+/// the product by c wV/|ξ| costs an operation.
 #[derive(Clone, Copy)]
-pub(super) struct SeriesLimits {
-    nu_t: __m512,
-    nu_c: __m512,
+pub(super) struct SeriesConst {
+    q_t: f32,
+    q_c: f32,
+    b: [f32; 4],
+}
+
+impl SeriesConst {
+    /// For an offset of length |ξ| = 1/`inv_len` and factor `coef` (c wV), critical stretches
+    /// s0t and s0c (both positive).
+    fn new(inv_len: f64, coef: f64, s0t: f64, s0c: f64) -> Self {
+        let il2 = inv_len * inv_len;
+        let k = coef * inv_len * il2;
+        SeriesConst {
+            q_t: (((1.0 + s0t).powi(2) - 1.0) / il2) as f32,
+            q_c: (((1.0 - s0c).powi(2) - 1.0) / il2) as f32,
+            b: [
+                (k * 0.5) as f32,
+                (k * il2 * (-3.0 / 8.0)) as f32,
+                (k * il2 * il2 * (5.0 / 16.0)) as f32,
+                (k * il2 * il2 * il2 * (-35.0 / 128.0)) as f32,
+            ],
+        }
+    }
 }
 
 /// Largest critical stretch for which `bond16_series` is used: there the truncated series is
@@ -200,16 +219,17 @@ pub(super) const SERIES_MAX_STRETCH: f64 = 0.01;
 
 /// Bond forces of 16 bonds without square root or division, for small critical stretches.
 ///
-/// With ν = η·(2ξ + η)/|ξ|² (exact, no cancellation), the bond is intact while
-/// (1 + s0c)² − 1 ≤ ν ≤ (1 + s0t)² − 1 — the same test as s0c ≤ s ≤ s0t, made on ν. The force
-/// is c·s·(y/|y|)·wV = (c wV/|ξ|)·φ(ν)·y with φ = s/(1 + s) = 1 − (1 + ν)^(−1/2), whose Taylor
-/// series ν/2 − 3ν²/8 + 5ν³/16 − 35ν⁴/128 is truncated after a remainder ≤ 63ν⁵/256: for
-/// |s| ≤ 0.01 that is < 1e-7 of φ. 29 vector operations per 16 bonds instead of 41.
+/// With q = η·(2ξ + η) = |ξ|² ν (exact, no cancellation), the bond is intact while
+/// |ξ|²((1 − s0c)² − 1) ≤ q ≤ |ξ|²((1 + s0t)² − 1) — the same test as −s0c ≤ s ≤ s0t, made on
+/// q. The force is c·s·(y/|y|)·wV = (c wV/|ξ|)·φ(ν)·y with φ = s/(1 + s) = 1 − (1 + ν)^(−1/2),
+/// whose Taylor series ν/2 − 3ν²/8 + 5ν³/16 − 35ν⁴/128 is truncated after a remainder
+/// ≤ 63ν⁵/256: for |s| ≤ 0.01 that is < 1e-7 of φ; its coefficients, scaled per offset
+/// ([`SeriesConst`]), take q directly. 27 vector operations per 16 bonds instead of 41.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 unsafe fn bond16_series<const CORR: bool>(
     k: &Consts,
-    lim: SeriesLimits,
+    sc: &SeriesConst,
     ui: &[__m512; 3],
     uj: &[__m512; 3],
     gi: &[__m512; 3],
@@ -228,19 +248,13 @@ unsafe fn bond16_series<const CORR: bool>(
             _mm512_mul_ps(hz, _mm512_add_ps(k.two_xi[2], hz)),
         ),
     );
-    let nu = _mm512_mul_ps(num, k.inv_len2);
-    let ok = _mm512_mask_cmp_ps_mask::<_CMP_LE_OQ>(alive, nu, lim.nu_t)
-        & _mm512_mask_cmp_ps_mask::<_CMP_GE_OQ>(alive, nu, lim.nu_c);
+    let ok = _mm512_mask_cmp_ps_mask::<_CMP_LE_OQ>(alive, num, _mm512_set1_ps(sc.q_t))
+        & _mm512_mask_cmp_ps_mask::<_CMP_GE_OQ>(alive, num, _mm512_set1_ps(sc.q_c));
     let exceed = alive & !ok;
-    let p = _mm512_fmadd_ps(
-        nu,
-        _mm512_set1_ps(-35.0 / 128.0),
-        _mm512_set1_ps(5.0 / 16.0),
-    );
-    let p = _mm512_fmadd_ps(nu, p, _mm512_set1_ps(-3.0 / 8.0));
-    let p = _mm512_fmadd_ps(nu, p, _mm512_set1_ps(0.5));
-    let phi = _mm512_mul_ps(nu, p);
-    let mut fs = _mm512_maskz_mul_ps(ok, k.coef_over_len, phi);
+    let p = _mm512_fmadd_ps(num, _mm512_set1_ps(sc.b[3]), _mm512_set1_ps(sc.b[2]));
+    let p = _mm512_fmadd_ps(num, p, _mm512_set1_ps(sc.b[1]));
+    let p = _mm512_fmadd_ps(num, p, _mm512_set1_ps(sc.b[0]));
+    let mut fs = _mm512_maskz_mul_ps(ok, num, p);
     if CORR {
         fs = _mm512_mul_ps(fs, correction(k, gi, gj, ok));
     }
@@ -323,9 +337,20 @@ pub(super) unsafe fn rows<const CORR: bool, const SERIES: bool, const CONTACT: b
     let wpr = b.words_per_row;
     let s0t = _mm512_set1_ps(b.pmb.s0_tension as f32);
     let s0c = _mm512_set1_ps(-(b.pmb.s0_compression as f32));
-    let series = SeriesLimits {
-        nu_t: _mm512_set1_ps(((1.0 + b.pmb.s0_tension).powi(2) - 1.0) as f32),
-        nu_c: _mm512_set1_ps(((1.0 - b.pmb.s0_compression).powi(2) - 1.0) as f32),
+    let series: Vec<SeriesConst> = if SERIES {
+        b.offsets
+            .iter()
+            .map(|o| {
+                SeriesConst::new(
+                    o.inv_len as f64,
+                    o.coef as f64,
+                    b.pmb.s0_tension,
+                    b.pmb.s0_compression,
+                )
+            })
+            .collect()
+    } else {
+        Vec::new()
     };
     let u = [b.u[0].as_ptr(), b.u[1].as_ptr(), b.u[2].as_ptr()];
     let g = [b.corr[0].as_ptr(), b.corr[1].as_ptr(), b.corr[2].as_ptr()];
@@ -412,7 +437,8 @@ pub(super) unsafe fn rows<const CORR: bool, const SERIES: bool, const CONTACT: b
                         [zero; 3]
                     };
                     let mut b16 = if SERIES {
-                        bond16_series::<CORR>(&k, series, &ui, &uj, &gi, &gj, alive)
+                        let sc = series.get_unchecked(oi);
+                        bond16_series::<CORR>(&k, sc, &ui, &uj, &gi, &gj, alive)
                     } else {
                         bond16::<CORR>(&k, s0t, s0c, &ui, &uj, &gi, &gj, alive)
                     };
