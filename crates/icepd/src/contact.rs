@@ -977,6 +977,7 @@ impl IceContact {
         let first = self.rebuilds == 0;
         if self.fast_flag.len() != n {
             self.fast_flag = vec![0; n];
+            self.fast_list.clear();
         }
         for &i in &self.fast_list {
             self.fast_flag[i as usize] = 0;
