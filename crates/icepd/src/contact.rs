@@ -992,41 +992,43 @@ impl IceContact {
         };
         let half_skin = 0.5 * skin - BLOCK_MARGIN;
         let quiet_block = |b: usize| quiet.is_some_and(|(m, bt)| m.travel[b] - bt[b] <= half_skin);
-        self.quiet_blocks = if first {
-            0
-        } else {
-            (0..n.div_ceil(MOTION_BLOCK))
-                .into_par_iter()
-                .filter(|&b| quiet_block(b))
-                .count()
-        };
         let built = &self.built_at;
-        let fast: Vec<u32> = if first {
-            Vec::new()
+        // One pass over the blocks, in runs of 256: the fast particles in index order, and the
+        // quiet blocks' count.
+        const RUN: usize = 256;
+        let blocks = n.div_ceil(MOTION_BLOCK);
+        let (fast, quiet_blocks): (Vec<u32>, usize) = if first {
+            (Vec::new(), 0)
         } else {
-            (0..n.div_ceil(MOTION_BLOCK))
+            let runs: Vec<(Vec<u32>, usize)> = (0..blocks.div_ceil(RUN))
                 .into_par_iter()
-                .with_min_len(64)
-                .flat_map_iter(|b| {
-                    let r = if quiet_block(b) {
-                        0..0
-                    } else {
-                        b * MOTION_BLOCK..((b + 1) * MOTION_BLOCK).min(n)
-                    };
-                    r.filter(|&i| {
-                        let d = [
-                            pos[0][i] - built[0][i],
-                            pos[1][i] - built[1][i],
-                            pos[2][i] - built[2][i],
-                        ];
-                        // A NaN displacement counts as moved.
-                        let m2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-                        m2 > half2 || m2.is_nan()
-                    })
-                    .map(|i| i as u32)
+                .map(|c| {
+                    let (mut fast, mut quiet) = (Vec::new(), 0);
+                    for b in c * RUN..((c + 1) * RUN).min(blocks) {
+                        if quiet_block(b) {
+                            quiet += 1;
+                            continue;
+                        }
+                        for i in b * MOTION_BLOCK..((b + 1) * MOTION_BLOCK).min(n) {
+                            let d = [
+                                pos[0][i] - built[0][i],
+                                pos[1][i] - built[1][i],
+                                pos[2][i] - built[2][i],
+                            ];
+                            // A NaN displacement counts as moved.
+                            let m2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                            if m2 > half2 || m2.is_nan() {
+                                fast.push(i as u32);
+                            }
+                        }
+                    }
+                    (fast, quiet)
                 })
-                .collect()
+                .collect();
+            let quiet = runs.iter().map(|r| r.1).sum();
+            (runs.into_iter().flat_map(|r| r.0).collect(), quiet)
         };
+        self.quiet_blocks = quiet_blocks;
         let fast_limit = 256.max(n / 64);
         self.fast_list = if first || fast.len() > fast_limit {
             let t = std::time::Instant::now();

@@ -59,24 +59,7 @@ fn ice_in_the_hull_layer_is_pushed_out() {
 /// Force density on one ice particle 0.05 m outside the cylinder wall, sliding along +y at
 /// `vy` with friction μ = 0.2 (wall at rest).
 fn sliding_force(vy: f64, dt: f64) -> (f64, f64) {
-    let dx = 0.25;
-    let cyl = Shape::VerticalCylinder(
-        VerticalCylinder::new(&VerticalCylinderConfig {
-            radius_m: 2.0,
-            height_m: 4.0,
-            waterline_z_m: None,
-        })
-        .unwrap(),
-    );
-    let pts = cyl.surface_points(0.5 * dx);
-    let nrm: Vec<DVec3> = pts.iter().map(|p| cyl.outward_normal(*p)).collect();
-    let sp = StructureParticles::new(pts, nrm, 0.25 * dx * dx * dx, dx);
-    let mut body = PdBody::new(
-        Lattice::new([1, 1, 1], dx, [0.0; 3]),
-        Pmb::paper_ice(3.015 * dx),
-        PartialVolume::Off,
-        SurfaceCorrection::Off,
-    );
+    let (_, sp, mut body) = common::cylinder_rig(0.25);
     body.force.fill(0.0);
     body.v[1][0] = vy as Real;
     let pos = [vec![2.05 as Real], vec![0.0 as Real], vec![0.0 as Real]];
