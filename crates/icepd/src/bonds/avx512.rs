@@ -77,12 +77,6 @@ unsafe fn subtract_product(
     }
 }
 
-/// The 16 bond bits of chunk c (lanes 16c..16c+16) of a row's words.
-#[inline(always)]
-unsafe fn chunk_bits(words: *const u64, c: usize) -> __mmask16 {
-    ((*words.add(c / 4) >> (16 * (c % 4))) & 0xFFFF) as __mmask16
-}
-
 /// Broadcast constants of one offset.
 struct Consts {
     xi: [__m512; 3],
@@ -187,7 +181,7 @@ type Pending = (*mut u64, usize, isize, isize, __mmask16);
 /// q = |y|² − |ξ|² = |ξ|² ν (ν = 2s + s²): the limits of the intact test, and the coefficients
 /// of the force factor (c wV/|ξ|)·φ(ν) = q·(b0 + b1 q + b2 q² + b3 q³), so that neither ν nor
 /// the product by c wV/|ξ| costs an operation.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Default)]
 pub(super) struct SeriesConst {
     q_t: f32,
     q_c: f32,
@@ -264,6 +258,61 @@ unsafe fn bond16_series<const CORR: bool>(
     Bond16 {
         fs,
         e: [ex, ey, ez],
+        exceed,
+    }
+}
+
+/// One offset as seen from one row (`rows`' per-row table): where its far ends are, its bond
+/// words, and its constants.
+#[derive(Clone, Copy)]
+struct RowOffset {
+    /// Far end minus near end (elements): j = i + `jrel`.
+    jrel: isize,
+    /// This offset's bond words of the row.
+    words: *mut u64,
+    xi: [f32; 3],
+    two_xi: [f32; 3],
+    series: SeriesConst,
+    /// Index into the body's offsets (the paths that need more than the above).
+    oi: u32,
+}
+
+/// `bond16_series` without corrections, its constants read from the row's table: the hot path
+/// of the ice's bonds.
+#[inline(always)]
+unsafe fn bond16_series_plain(
+    e: &RowOffset,
+    ui: &[__m512; 3],
+    uj: &[__m512; 3],
+    alive: __mmask16,
+) -> Bond16 {
+    let sc = &e.series;
+    let hx = _mm512_sub_ps(uj[0], ui[0]);
+    let hy = _mm512_sub_ps(uj[1], ui[1]);
+    let hz = _mm512_sub_ps(uj[2], ui[2]);
+    let num = _mm512_fmadd_ps(
+        hx,
+        _mm512_add_ps(_mm512_set1_ps(e.two_xi[0]), hx),
+        _mm512_fmadd_ps(
+            hy,
+            _mm512_add_ps(_mm512_set1_ps(e.two_xi[1]), hy),
+            _mm512_mul_ps(hz, _mm512_add_ps(_mm512_set1_ps(e.two_xi[2]), hz)),
+        ),
+    );
+    let ok = _mm512_mask_cmp_ps_mask::<_CMP_LE_OQ>(alive, num, _mm512_set1_ps(sc.q_t))
+        & _mm512_mask_cmp_ps_mask::<_CMP_GE_OQ>(alive, num, _mm512_set1_ps(sc.q_c));
+    let exceed = alive & !ok;
+    let p = _mm512_fmadd_ps(num, _mm512_set1_ps(sc.b[3]), _mm512_set1_ps(sc.b[2]));
+    let p = _mm512_fmadd_ps(num, p, _mm512_set1_ps(sc.b[1]));
+    let p = _mm512_fmadd_ps(num, p, _mm512_set1_ps(sc.b[0]));
+    let fs = _mm512_maskz_mul_ps(ok, num, p);
+    Bond16 {
+        fs,
+        e: [
+            _mm512_add_ps(_mm512_set1_ps(e.xi[0]), hx),
+            _mm512_add_ps(_mm512_set1_ps(e.xi[1]), hy),
+            _mm512_add_ps(_mm512_set1_ps(e.xi[2]), hz),
+        ],
         exceed,
     }
 }
@@ -391,10 +440,36 @@ pub(super) unsafe fn rows<const CORR: bool, const SERIES: bool, const CONTACT: b
     for (k, &oi) in same.iter().enumerate() {
         order.insert((k * spacing).min(order.len()), oi);
     }
+    // Per row: the offsets whose far row exists, with their far end relative to the near one
+    // and their constants side by side, so the lane loop does no index arithmetic, no bounds
+    // tests and no reloads of spilled base pointers.
+    let mut table: Vec<RowOffset> = Vec::with_capacity(order.len());
     for iz in 0..nz {
         for iy in y0..y1 {
             let ri = iy + ny * iz;
             let base_i = (ri * nx) as isize;
+            table.clear();
+            for &oi in &order {
+                let o = b.offsets.get_unchecked(oi);
+                let jy = iy + o.d[1] as usize;
+                let jz = iz as isize + o.d[2] as isize;
+                if jy >= ny || jz < 0 || jz >= nz as isize {
+                    continue;
+                }
+                let rj = jy + ny * jz as usize;
+                table.push(RowOffset {
+                    jrel: (rj * nx) as isize + o.d[0] as isize - base_i,
+                    words: ctx.aptr.0.add((oi * rows + ri) * wpr),
+                    xi: o.xi,
+                    two_xi: [2.0 * o.xi[0], 2.0 * o.xi[1], 2.0 * o.xi[2]],
+                    series: if SERIES {
+                        *series.get_unchecked(oi)
+                    } else {
+                        SeriesConst::default()
+                    },
+                    oi: oi as u32,
+                });
+            }
             for c in 0..nchunk {
                 let lanes = (nx - 16 * c).min(16);
                 let kx: __mmask16 = if lanes == 16 {
@@ -405,42 +480,61 @@ pub(super) unsafe fn rows<const CORR: bool, const SERIES: bool, const CONTACT: b
                 let i0 = base_i + (16 * c) as isize;
                 let ui = load3(&u, i0, kx);
                 let gi = if CORR { load3(&g, i0, kx) } else { [zero; 3] };
+                // Base pointers of this chunk: a far end is at `jrel` from them.
+                let uc = [
+                    u[0].wrapping_offset(i0),
+                    u[1].wrapping_offset(i0),
+                    u[2].wrapping_offset(i0),
+                ];
+                let fc = [
+                    f[0].wrapping_offset(i0),
+                    f[1].wrapping_offset(i0),
+                    f[2].wrapping_offset(i0),
+                ];
                 let mut acc = [zero; 3];
-                for &oi in &order {
-                    let o = b.offsets.get_unchecked(oi);
-                    let jy = iy + o.d[1] as usize;
-                    let jz = iz as isize + o.d[2] as isize;
-                    if jy >= ny || jz < 0 || jz >= nz as isize {
-                        continue;
-                    }
-                    let words = ctx.aptr.0.add((oi * rows + ri) * wpr);
-                    let alive = chunk_bits(words, c);
+                for e in table.iter() {
+                    // Little-endian: the 16-bit word c of a row's bond words holds the bits of
+                    // lanes 16c..16c+16.
+                    let alive = *(e.words as *const u16).add(c) as __mmask16;
+                    let o = if CONTACT || !SERIES || CORR {
+                        Some(b.offsets.get_unchecked(e.oi as usize))
+                    } else {
+                        None
+                    };
                     // With the contact on, a nearest-neighbour offset takes every lane whose
                     // neighbour is in the box: intact bonds carry their force, broken ones
                     // their contact.
-                    let nn = if CONTACT && o.nn && contact.is_some() {
-                        in_box(kx, nx, c, o.d[0])
-                    } else {
-                        0
+                    let nn = match o {
+                        Some(o) if CONTACT && o.nn && contact.is_some() => {
+                            in_box(kx, nx, c, o.d[0])
+                        }
+                        _ => 0,
                     };
                     let lanes = alive | nn;
                     if lanes == 0 {
                         continue;
                     }
-                    let rj = jy + ny * jz as usize;
-                    let j0 = (rj * nx + 16 * c) as isize + o.d[0] as isize;
-                    let k = consts(o);
-                    let uj = load3(&u, j0, lanes);
+                    let uj = load3(&uc, e.jrel, lanes);
                     let gj = if CORR {
-                        load3(&g, j0, alive)
+                        let gc = [
+                            g[0].wrapping_offset(i0),
+                            g[1].wrapping_offset(i0),
+                            g[2].wrapping_offset(i0),
+                        ];
+                        load3(&gc, e.jrel, alive)
                     } else {
                         [zero; 3]
                     };
-                    let mut b16 = if SERIES {
-                        let sc = series.get_unchecked(oi);
-                        bond16_series::<CORR>(&k, sc, &ui, &uj, &gi, &gj, alive)
-                    } else {
-                        bond16::<CORR>(&k, s0t, s0c, &ui, &uj, &gi, &gj, alive)
+                    let mut b16 = match o {
+                        Some(o) if !SERIES || CORR => {
+                            let k = consts(o);
+                            if SERIES {
+                                bond16_series::<CORR>(&k, &e.series, &ui, &uj, &gi, &gj, alive)
+                            } else {
+                                bond16::<CORR>(&k, s0t, s0c, &ui, &uj, &gi, &gj, alive)
+                            }
+                        }
+                        _ => bond16_series_plain(e, &ui, &uj, alive),
                     };
                     let apart = nn & !alive;
                     if CONTACT && apart != 0 {
@@ -451,10 +545,11 @@ pub(super) unsafe fn rows<const CORR: bool, const SERIES: bool, const CONTACT: b
                     for (a, e) in acc.iter_mut().zip(&b16.e) {
                         *a = _mm512_fmadd_ps(b16.fs, *e, *a);
                     }
-                    subtract_product(&f, j0, lanes, b16.fs, &b16.e);
+                    subtract_product(&fc, e.jrel, lanes, b16.fs, &b16.e);
                     let exceed = b16.exceed;
                     if exceed != 0 {
-                        *pending.get_unchecked_mut(npending) = (words, c, i0, j0, exceed);
+                        *pending.get_unchecked_mut(npending) =
+                            (e.words, c, i0, i0 + e.jrel, exceed);
                         npending += 1;
                     }
                 }
