@@ -365,6 +365,61 @@ unsafe fn flush(ctx: &KernelCtx, pending: &[Pending], broken: &mut Vec<(u32, u32
     }
 }
 
+/// What the kernel needs of the body beyond its fields, made once per step: the order of the
+/// offsets and, for small critical stretches, the series constants.
+pub(super) struct Prepared {
+    order: Vec<usize>,
+    /// Per offset; empty when the critical stretches are too large for the series.
+    series: Vec<SeriesConst>,
+}
+
+impl Prepared {
+    pub(super) fn new(b: &super::PdBody) -> Self {
+        let p = &b.pmb;
+        let series = if p.s0_tension.max(p.s0_compression) <= SERIES_MAX_STRETCH {
+            b.offsets
+                .iter()
+                .map(|o| {
+                    SeriesConst::new(
+                        o.inv_len as f64,
+                        o.coef as f64,
+                        p.s0_tension,
+                        p.s0_compression,
+                    )
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        // Cross-row offsets with dx outermost: consecutive offsets then write f_j in different
+        // rows. In the stencil's order (dx innermost) each store to f_j[j0 + dx..] is followed
+        // by a load of f_j[j0 + dx + 1..] that overlaps it, and store forwarding fails on every
+        // one. The same-row offsets (j = i + dx, dx = 1..reach) go in the same loop, spread
+        // through it: their f_j stores land partly in this chunk's own range, which is read
+        // back only when the chunk's f_i is written at the end.
+        let mut order: Vec<usize> = (0..b.offsets.len())
+            .filter(|&oi| b.offsets[oi].d[1] != 0 || b.offsets[oi].d[2] != 0)
+            .collect();
+        order.sort_by_key(|&oi| {
+            let d = b.offsets[oi].d;
+            (d[0], d[1], d[2])
+        });
+        let same: Vec<usize> = (0..b.offsets.len())
+            .filter(|&oi| b.offsets[oi].d[1] == 0 && b.offsets[oi].d[2] == 0)
+            .collect();
+        let spacing = order.len() / same.len().max(1) + 1;
+        for (k, &oi) in same.iter().enumerate() {
+            order.insert((k * spacing).min(order.len()), oi);
+        }
+        Prepared { order, series }
+    }
+
+    /// Whether the series kernel runs (the critical stretches are small enough).
+    pub(super) fn series(&self) -> bool {
+        !self.series.is_empty()
+    }
+}
+
 /// Bond forces of all bonds whose first end lies in rows y0..y1 (all layers); returns the
 /// bonds that broke and, with `CONTACT` (the body's `KernelContact` on), the contact of broken
 /// nearest-neighbour bonds added and its pairs counted. Same contract and safety conditions as
@@ -376,6 +431,7 @@ unsafe fn flush(ctx: &KernelCtx, pending: &[Pending], broken: &mut Vec<(u32, u32
 #[target_feature(enable = "avx512f")]
 pub(super) unsafe fn rows<const CORR: bool, const SERIES: bool, const CONTACT: bool>(
     ctx: &KernelCtx,
+    prep: &Prepared,
     y0: usize,
     y1: usize,
 ) -> (Vec<(u32, u32)>, u64) {
@@ -386,21 +442,7 @@ pub(super) unsafe fn rows<const CORR: bool, const SERIES: bool, const CONTACT: b
     let wpr = b.words_per_row;
     let s0t = _mm512_set1_ps(b.pmb.s0_tension as f32);
     let s0c = _mm512_set1_ps(-(b.pmb.s0_compression as f32));
-    let series: Vec<SeriesConst> = if SERIES {
-        b.offsets
-            .iter()
-            .map(|o| {
-                SeriesConst::new(
-                    o.inv_len as f64,
-                    o.coef as f64,
-                    b.pmb.s0_tension,
-                    b.pmb.s0_compression,
-                )
-            })
-            .collect()
-    } else {
-        Vec::new()
-    };
+    let series = &prep.series;
     let u = [b.u[0].as_ptr(), b.u[1].as_ptr(), b.u[2].as_ptr()];
     let g = [b.corr[0].as_ptr(), b.corr[1].as_ptr(), b.corr[2].as_ptr()];
     let f = [ctx.fptr[0].0, ctx.fptr[1].0, ctx.fptr[2].0];
@@ -420,26 +462,7 @@ pub(super) unsafe fn rows<const CORR: bool, const SERIES: bool, const CONTACT: b
     let mut pending: Vec<Pending> =
         vec![(std::ptr::null_mut(), 0, 0, 0, 0); b.offsets.len().max(nchunk)];
     let mut npending = 0usize;
-    // Cross-row offsets with dx outermost: consecutive offsets then write f_j in different
-    // rows. In the stencil's order (dx innermost) each store to f_j[j0 + dx..] is followed by
-    // a load of f_j[j0 + dx + 1..] that overlaps it, and store forwarding fails on every one.
-    // The same-row offsets (j = i + dx, dx = 1..reach) go in the same loop, spread through
-    // it: their f_j stores land partly in this chunk's own range, which is read back only when
-    // the chunk's f_i is written at the end.
-    let mut order: Vec<usize> = (0..b.offsets.len())
-        .filter(|&oi| b.offsets[oi].d[1] != 0 || b.offsets[oi].d[2] != 0)
-        .collect();
-    order.sort_by_key(|&oi| {
-        let d = b.offsets[oi].d;
-        (d[0], d[1], d[2])
-    });
-    let same: Vec<usize> = (0..b.offsets.len())
-        .filter(|&oi| b.offsets[oi].d[1] == 0 && b.offsets[oi].d[2] == 0)
-        .collect();
-    let spacing = order.len() / same.len().max(1) + 1;
-    for (k, &oi) in same.iter().enumerate() {
-        order.insert((k * spacing).min(order.len()), oi);
-    }
+    let order = &prep.order;
     // Per row: the offsets whose far row exists, with their far end relative to the near one
     // and their constants side by side, so the lane loop does no index arithmetic, no bounds
     // tests and no reloads of spilled base pointers.
@@ -449,7 +472,7 @@ pub(super) unsafe fn rows<const CORR: bool, const SERIES: bool, const CONTACT: b
             let ri = iy + ny * iz;
             let base_i = (ri * nx) as isize;
             table.clear();
-            for &oi in &order {
+            for &oi in order {
                 let o = b.offsets.get_unchecked(oi);
                 let jy = iy + o.d[1] as usize;
                 let jz = iz as isize + o.d[2] as isize;

@@ -212,7 +212,7 @@ impl PdBody {
                 }
             }
         }
-        let chunk_rows = (stencil.reach as usize).max(4);
+        let chunk_rows = chunk_rows_for(lattice.ny, stencil.reach as usize);
         let r = stencil.reach;
         let side = (2 * r + 1) as usize;
         let mut offset_table = vec![0i32; side * side * side];
@@ -623,12 +623,16 @@ impl PdBody {
         let mut broken = 0u64;
         let mut contact_pairs = 0u64;
         let mut newly: Vec<Vec<(u32, u32)>> = Vec::new();
+        #[cfg(all(target_arch = "x86_64", not(feature = "f64")))]
+        let prep = (self.kernel == Kernel::Avx512).then(|| avx512::Prepared::new(self));
         for colour in 0..2 {
             let ctx = KernelCtx {
                 body: self,
                 fptr,
                 aptr,
                 dptr,
+                #[cfg(all(target_arch = "x86_64", not(feature = "f64")))]
+                prep: prep.as_ref(),
             };
             let per_chunk: Vec<(Vec<(u32, u32)>, u64)> = (0..nchunks)
                 .into_par_iter()
@@ -660,6 +664,19 @@ impl PdBody {
     }
 }
 
+/// Rows of y per thread chunk: at least the stencil's reach (so that chunks of one colour are a
+/// reach apart) and 4, and — the smallest such height up to twice that — one that makes the
+/// number of chunks a multiple of 4, so that each colour splits evenly over 2 or 4 threads
+/// (the paper's 200 rows: 40 chunks of 5 rather than 50 of 4, whose 25 per colour leave one
+/// thread 13 and the other 12). Fixed by the lattice alone: the thread count must not change
+/// the order of the force sums.
+fn chunk_rows_for(ny: usize, reach: usize) -> usize {
+    let base = reach.max(4);
+    (base..=2 * base)
+        .find(|&r| ny.div_ceil(r) % 4 == 0)
+        .unwrap_or(base)
+}
+
 /// Range of ix for which ix + d is inside [0, nx).
 #[inline]
 fn x_range(nx: usize, d: i32) -> (usize, usize) {
@@ -675,6 +692,9 @@ struct KernelCtx<'a> {
     fptr: [SyncPtr<Real>; 3],
     aptr: SyncPtr<u64>,
     dptr: SyncPtr<u8>,
+    /// The AVX-512 kernel's offset order and constants, made once per step (not per chunk).
+    #[cfg(all(target_arch = "x86_64", not(feature = "f64")))]
+    prep: Option<&'a avx512::Prepared>,
 }
 unsafe impl Sync for KernelCtx<'_> {}
 
@@ -690,22 +710,22 @@ impl KernelCtx<'_> {
     unsafe fn rows(&self, y0: usize, y1: usize) -> (Vec<(u32, u32)>, u64) {
         let corr = self.body.surface_correction != SurfaceCorrection::Off;
         #[cfg(all(target_arch = "x86_64", not(feature = "f64")))]
-        if self.body.kernel == Kernel::Avx512 {
-            // SAFETY: `Kernel::Avx512` is selected only when the CPU supports AVX-512F.
-            let p = &self.body.pmb;
-            let series = p.s0_tension.max(p.s0_compression) <= avx512::SERIES_MAX_STRETCH;
+        if let Some(prep) = self.prep {
+            // SAFETY: `Kernel::Avx512` (and so `prep`) is selected only when the CPU supports
+            // AVX-512F.
+            let series = prep.series();
             // The contact is its own instantiation, so that bodies without it (the plate
             // benchmark, specimens) run exactly the kernel they had.
             let contact = self.body.kernel_contact.is_some();
             return match (corr, series, contact) {
-                (true, true, false) => avx512::rows::<true, true, false>(self, y0, y1),
-                (true, false, false) => avx512::rows::<true, false, false>(self, y0, y1),
-                (false, true, false) => avx512::rows::<false, true, false>(self, y0, y1),
-                (false, false, false) => avx512::rows::<false, false, false>(self, y0, y1),
-                (true, true, true) => avx512::rows::<true, true, true>(self, y0, y1),
-                (true, false, true) => avx512::rows::<true, false, true>(self, y0, y1),
-                (false, true, true) => avx512::rows::<false, true, true>(self, y0, y1),
-                (false, false, true) => avx512::rows::<false, false, true>(self, y0, y1),
+                (true, true, false) => avx512::rows::<true, true, false>(self, prep, y0, y1),
+                (true, false, false) => avx512::rows::<true, false, false>(self, prep, y0, y1),
+                (false, true, false) => avx512::rows::<false, true, false>(self, prep, y0, y1),
+                (false, false, false) => avx512::rows::<false, false, false>(self, prep, y0, y1),
+                (true, true, true) => avx512::rows::<true, true, true>(self, prep, y0, y1),
+                (true, false, true) => avx512::rows::<true, false, true>(self, prep, y0, y1),
+                (false, true, true) => avx512::rows::<false, true, true>(self, prep, y0, y1),
+                (false, false, true) => avx512::rows::<false, false, true>(self, prep, y0, y1),
             };
         }
         // The portable kernel never has the contact on (`set_kernel_contact`).

@@ -1,0 +1,81 @@
+//! Criterion benchmarks of the hot paths, the same cases as `icepd bench` (docs/performance.md):
+//!
+//! - `plate/step`: bond forces, bond breaking and velocity-Verlet integration on the paper's
+//!   200 × 240 × 4 plate (dx = 0.125 m, δ = 3.015 dx, no corrections: LAMMPS's set-up);
+//! - `plate/bond_forces`: the bond forces alone;
+//! - `ship/contact`: structure–ice and ice–ice contact with the paper's 5.1 bow pressed 0.2 m
+//!   into the sheet;
+//! - `ship/step`: a full ship step of that case (bonds, contact, buoyancy, integration).
+//!
+//!     cargo bench -p icepd --bench kernels
+//!
+//! Thread count: rayon's default (all cores), or `RAYON_NUM_THREADS`.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use icepd::bonds::{PdBody, Real, SurfaceCorrection};
+use icepd::integrator::{self, BoundaryGroups};
+use icepd::lattice::{Lattice, PartialVolume};
+use icepd::material::Pmb;
+use icepd::scenario::Scenario;
+use icepd::sim::Simulation;
+use std::hint::black_box;
+use std::time::Duration;
+
+/// The paper's plate with a small smooth velocity field, so that bonds stretch without
+/// breaking (as `icepd bench --case plate`).
+fn paper_plate() -> (PdBody, BoundaryGroups, f64) {
+    let dx = 0.125;
+    let lattice = Lattice::new([200, 240, 4], dx, [0.0; 3]);
+    let mut pmb = Pmb::paper_ice(3.015 * dx);
+    pmb.s0_compression = pmb.s0_tension;
+    let mut body = PdBody::new(lattice, pmb, PartialVolume::Off, SurfaceCorrection::Off);
+    for i in 0..body.len() {
+        let p = body.lattice.position(i);
+        body.v[2][i] = (1e-3 * (p[0] * 0.3).sin() * (p[1] * 0.2).cos()) as Real;
+    }
+    let bc = BoundaryGroups::free(body.len());
+    let dt = 0.8 * body.stable_time_step(0.0);
+    body.compute_bond_forces();
+    (body, bc, dt)
+}
+
+fn plate(c: &mut Criterion) {
+    let (mut body, bc, dt) = paper_plate();
+    let mut g = c.benchmark_group("plate");
+    g.sample_size(30).measurement_time(Duration::from_secs(5));
+    g.bench_function("step", |b| {
+        b.iter(|| {
+            integrator::kick_drift(&mut body, &bc, dt);
+            black_box(body.compute_bond_forces());
+            integrator::kick(&mut body, &bc, dt);
+        })
+    });
+    g.bench_function("bond_forces", |b| {
+        b.iter(|| black_box(body.compute_bond_forces()))
+    });
+    g.finish();
+}
+
+/// The paper's 5.1 case with the bow pressed 0.2 m into the sheet (as `icepd bench --case
+/// ship`).
+fn bow_in_sheet() -> Simulation {
+    let mut s = Scenario::from_toml(include_str!("../../../scenarios/paper-5.1-level-ice.toml"))
+        .expect("the shipped 5.1 scenario parses");
+    s.run.snapshot_interval_s = 0.0;
+    let mut sim = Simulation::new(&s).expect("the shipped 5.1 scenario builds");
+    let range = 2.0 * s.contact.radius_factor * sim.ice.lattice.dx;
+    sim.structure.position.x += s.structure.start_gap_m + range + 0.2;
+    sim
+}
+
+fn ship(c: &mut Criterion) {
+    let mut sim = bow_in_sheet();
+    let mut g = c.benchmark_group("ship");
+    g.sample_size(20).measurement_time(Duration::from_secs(5));
+    g.bench_function("contact", |b| b.iter(|| black_box(sim.contact_forces())));
+    g.bench_function("step", |b| b.iter(|| black_box(sim.step())));
+    g.finish();
+}
+
+criterion_group!(benches, plate, ship);
+criterion_main!(benches);
