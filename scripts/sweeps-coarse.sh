@@ -22,7 +22,7 @@ run() {
   "$B" sweep "sweeps/$file" --set ice.layers=2 --out "$OUT/$study" --jobs "$JOBS" "${args[@]}"
 }
 run paper-5.3-speed.toml speed
-run paper-5.2-thickness.toml thickness
+run paper-5.2-thickness.toml thickness-coarse
 run paper-5.4-case3-compressive-strength.toml case3-compressive-strength \
   compressive_strength_pa=4e6 compressive_strength_pa=5e6 compressive_strength_pa=6e6
 run paper-5.4-case2-modulus-fixed-strength.toml case2-modulus-fixed-strength \
