@@ -9,6 +9,7 @@ use std::time::Instant;
 
 pub mod cmd_bench;
 pub mod cmd_lindqvist;
+pub mod cmd_period;
 pub mod cmd_run;
 pub mod cmd_sweep;
 pub mod cmd_verify;
@@ -46,6 +47,8 @@ pub enum Command {
     Sweep(cmd_sweep::SweepArgs),
     /// Benchmarks against closed forms: static deflection of a floating strip and plate.
     Verify(cmd_verify::VerifyArgs),
+    /// Dominant period of a load history (`DIR/ice_load.csv`), as the run summary computes it.
+    Period(cmd_period::PeriodArgs),
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -232,6 +235,7 @@ fn run_in_pool(cli: Cli) -> Result<()> {
         Command::Bench(a) => cmd_bench::run(&a),
         Command::Sweep(a) => cmd_sweep::run(&a),
         Command::Verify(a) => cmd_verify::run(&a),
+        Command::Period(a) => cmd_period::run(&a),
     };
     tracing::info!(
         "done in {:.1} s, peak memory {:.1} MB",

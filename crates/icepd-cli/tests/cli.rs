@@ -560,3 +560,24 @@ fn bad_verify_flags_exit_2_and_name_flag_value_and_range() {
         }
     }
 }
+
+#[test]
+fn period_reads_a_load_history_and_names_a_missing_column() {
+    let d = scratch("period");
+    // 12 s sampled every 0.01 s: a 3 s oscillation on a rising resistance.
+    let mut csv = String::from("t_s,fx_n,resistance_n\n");
+    for i in 0..1200 {
+        let t = 0.01 * i as f64;
+        let r = 1e4 + 2e3 * t + 5e3 * (2.0 * std::f64::consts::PI * t / 3.0).sin();
+        csv.push_str(&format!("{t},{},{r}\n", -r));
+    }
+    std::fs::write(d.join("ice_load.csv"), csv).unwrap();
+    let (code, out, err) = icepd(&["period", "ice_load.csv", "--json"], &d);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).expect("JSON");
+    let p = v["period_s"].as_f64().expect("a period");
+    assert!((p - 3.0).abs() < 0.1, "period {p}");
+    let (code, _, err) = icepd(&["period", "ice_load.csv", "--column", "fz_n"], &d);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("fz_n") && err.contains("resistance_n"), "{err}");
+}

@@ -56,29 +56,67 @@ pub fn window_mean(ts: &[f64], ys: &[f64], t0: f64, t1: f64) -> f64 {
     }
 }
 
-/// Dominant period (s) of a uniformly sampled signal: the peak of its periodogram (mean
-/// removed), searched over periods from 4 samples up to half the record length. NaN if the
-/// record is too short or flat.
+/// Dominant period (s) of a uniformly sampled signal: the peak of its periodogram after the
+/// least-squares line is removed, searched over periods from 4 samples up to half the record
+/// length on a frequency grid 8 times finer than the record's own (k/T). NaN if the record is
+/// too short or flat.
+///
+/// Why the line and the fine grid: a ship's load history rises while the bow's breadth
+/// engages, and that trend alone puts the periodogram's peak at the longest period searched;
+/// on the plain grid k/T the long periods are also coarse (T/2, T/3, T/4: 9.8, 6.5, 4.9 s for
+/// a 19.5 s record), so the estimate jumped between them from run to run.
 pub fn dominant_period(ys: &[f64], sample_dt: f64) -> f64 {
     let n = ys.len();
-    if n < 16 || sample_dt <= 0.0 {
+    if n < 16 || sample_dt <= 0.0 || ys.iter().any(|y| !y.is_finite()) {
         return f64::NAN;
     }
-    let mean = ys.iter().sum::<f64>() / n as f64;
-    let total = n as f64 * sample_dt;
+    let nf = n as f64;
+    let m_mean = 0.5 * (nf - 1.0);
+    let y_mean = ys.iter().sum::<f64>() / nf;
+    let (mut sxy, mut sxx) = (0.0, 0.0);
+    for (m, y) in ys.iter().enumerate() {
+        let dm = m as f64 - m_mean;
+        sxy += dm * (y - y_mean);
+        sxx += dm * dm;
+    }
+    let slope = sxy / sxx;
+    let r: Vec<f64> = ys
+        .iter()
+        .enumerate()
+        .map(|(m, y)| y - y_mean - slope * (m as f64 - m_mean))
+        .collect();
+    // A straight line (or a constant) has no period.
+    let spread: f64 = ys.iter().map(|y| (y - y_mean).powi(2)).sum();
+    let rest: f64 = r.iter().map(|v| v * v).sum();
+    if rest <= 1e-20 * spread {
+        return f64::NAN;
+    }
+    const FINE: usize = 8;
+    let total = nf * sample_dt;
     let mut best = (0.0, f64::NAN);
-    // Frequencies k/T for k = 2..n/4 (periods from T/2 down to 4 samples).
-    for k in 2..=(n / 4) {
-        let w = 2.0 * std::f64::consts::PI * k as f64 / n as f64;
+    // q cycles per record, q = 2, 2 + 1/8, …, n/4.
+    for step in (2 * FINE)..=(n / 4 * FINE) {
+        let q = step as f64 / FINE as f64;
+        let w = 2.0 * std::f64::consts::PI * q / nf;
+        // e^{iwm} by rotation (no trigonometry per sample), renormalised now and then.
+        let (c, s) = (w.cos(), w.sin());
+        let (mut zr, mut zi) = (1.0f64, 0.0f64);
         let (mut re, mut im) = (0.0, 0.0);
-        for (m, y) in ys.iter().enumerate() {
-            let a = w * m as f64;
-            re += (y - mean) * a.cos();
-            im += (y - mean) * a.sin();
+        for (m, v) in r.iter().enumerate() {
+            re += v * zr;
+            im += v * zi;
+            let t = zr * c - zi * s;
+            zi = zr * s + zi * c;
+            zr = t;
+            if m % 1024 == 1023 {
+                let norm = (zr * zr + zi * zi).sqrt();
+                zr /= norm;
+                zi /= norm;
+            }
         }
         let p = re * re + im * im;
         if p > best.0 {
-            best = (p, total / k as f64);
+            best = (p, total / q);
         }
     }
     best.1
@@ -96,5 +134,28 @@ mod tests {
             .collect();
         let p = dominant_period(&ys, dt);
         assert!((p - 8.0).abs() < 0.2, "period {p}");
+    }
+
+    /// A load that rises through the run with a 7.3 s oscillation on top (a period that is not
+    /// the record length over an integer): the trend must not win, and the estimate must not
+    /// snap to T/k.
+    #[test]
+    fn period_of_a_sine_on_a_rising_trend() {
+        let dt = 0.005;
+        let n = 3900; // 19.5 s, like the paper-5.1 record
+        let ys: Vec<f64> = (0..n)
+            .map(|i| {
+                let t = i as f64 * dt;
+                10e3 + 3e3 * t + 8e3 * (2.0 * std::f64::consts::PI * t / 7.3).sin()
+            })
+            .collect();
+        let p = dominant_period(&ys, dt);
+        assert!((p - 7.3).abs() < 0.25, "period {p}");
+    }
+
+    #[test]
+    fn no_period_of_a_flat_or_short_record() {
+        assert!(dominant_period(&[1.0; 100], 0.01).is_nan());
+        assert!(dominant_period(&[1.0, 2.0, 3.0], 0.01).is_nan());
     }
 }

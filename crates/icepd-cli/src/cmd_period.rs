@@ -1,0 +1,115 @@
+//! `icepd period`: the dominant period of a load history written by `icepd run`
+//! (`ice_load.csv`), with the estimator of the run summary (`analysis::dominant_period`), so
+//! that histories written before a change of the estimator can be read again.
+
+use crate::input_error;
+use anyhow::{Context, Result};
+use std::path::PathBuf;
+
+/// Dominant period of one column of a load history (`ice_load.csv`).
+#[derive(clap::Args, Debug, Clone)]
+pub struct PeriodArgs {
+    /// The history: a CSV with a `t_s` column, as `icepd run` writes `DIR/ice_load.csv`.
+    pub file: PathBuf,
+    /// The column to analyse.
+    #[arg(long, default_value = "resistance_n")]
+    pub column: String,
+    /// Start of the window (s); default: the first sample with a non-zero value of the column
+    /// (first contact).
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    pub from_s: Option<f64>,
+    /// End of the window (s); default: the last sample.
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    pub to_s: Option<f64>,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(a: &PeriodArgs) -> Result<()> {
+    let text = std::fs::read_to_string(&a.file)
+        .with_context(|| format!("reading {}", a.file.display()))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines
+        .next()
+        .ok_or_else(|| input_error(format!("{}: empty file", a.file.display())))?
+        .split(',')
+        .collect();
+    let col = |name: &str| {
+        header.iter().position(|h| *h == name).ok_or_else(|| {
+            input_error(format!(
+                "--column {name}: no such column in {}; columns: {}",
+                a.file.display(),
+                header.join(", ")
+            ))
+        })
+    };
+    let (it, iy) = (col("t_s")?, col(&a.column)?);
+    let mut ts = Vec::new();
+    let mut ys = Vec::new();
+    for (k, line) in lines.enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        let num = |i: usize| -> Result<f64> {
+            f.get(i).and_then(|v| v.parse::<f64>().ok()).ok_or_else(|| {
+                input_error(format!(
+                    "{} line {}: no number in column {}",
+                    a.file.display(),
+                    k + 2,
+                    header[i]
+                ))
+            })
+        };
+        ts.push(num(it)?);
+        ys.push(num(iy)?);
+    }
+    let from = a
+        .from_s
+        .or_else(|| {
+            ts.iter()
+                .zip(&ys)
+                .find(|(_, y)| **y != 0.0)
+                .map(|(t, _)| *t)
+        })
+        .unwrap_or(f64::NEG_INFINITY);
+    let to = a.to_s.unwrap_or(f64::INFINITY);
+    if to <= from {
+        return Err(input_error(format!(
+            "--to-s {to} must be later than the window's start {from}"
+        )));
+    }
+    let window: Vec<(f64, f64)> = ts
+        .iter()
+        .zip(&ys)
+        .filter(|(t, _)| **t >= from && **t <= to)
+        .map(|(t, y)| (*t, *y))
+        .collect();
+    if window.len() < 16 {
+        return Err(input_error(format!(
+            "{} samples in the window [{from}, {to}] s; at least 16 are needed",
+            window.len()
+        )));
+    }
+    let dt = (window[window.len() - 1].0 - window[0].0) / (window.len() - 1) as f64;
+    let values: Vec<f64> = window.iter().map(|w| w.1).collect();
+    let period = icepd::analysis::dominant_period(&values, dt);
+    let (t0, t1) = (window[0].0, window[window.len() - 1].0);
+    if a.json {
+        println!(
+            "{}",
+            serde_json::json!({
+                "column": a.column,
+                "window_s": [t0, t1],
+                "samples": window.len(),
+                "sample_dt_s": dt,
+                "period_s": if period.is_finite() { Some(period) } else { None },
+            })
+        );
+    } else {
+        println!(
+            "{}: dominant period {period:.3} s over [{t0:.3}, {t1:.3}] s ({} samples every {dt:.3e} s)",
+            a.column,
+            window.len()
+        );
+    }
+    Ok(())
+}
