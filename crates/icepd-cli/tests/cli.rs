@@ -579,5 +579,8 @@ fn period_reads_a_load_history_and_names_a_missing_column() {
     assert!((p - 3.0).abs() < 0.1, "period {p}");
     let (code, _, err) = icepd(&["period", "ice_load.csv", "--column", "fz_n"], &d);
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains("fz_n") && err.contains("resistance_n"), "{err}");
+    assert!(
+        err.contains("fz_n") && err.contains("resistance_n"),
+        "{err}"
+    );
 }
