@@ -242,13 +242,7 @@ unsafe fn bond16_series<const CORR: bool>(
             _mm512_mul_ps(hz, _mm512_add_ps(k.two_xi[2], hz)),
         ),
     );
-    let ok = _mm512_mask_cmp_ps_mask::<_CMP_LE_OQ>(alive, num, _mm512_set1_ps(sc.q_t))
-        & _mm512_mask_cmp_ps_mask::<_CMP_GE_OQ>(alive, num, _mm512_set1_ps(sc.q_c));
-    let exceed = alive & !ok;
-    let p = _mm512_fmadd_ps(num, _mm512_set1_ps(sc.b[3]), _mm512_set1_ps(sc.b[2]));
-    let p = _mm512_fmadd_ps(num, p, _mm512_set1_ps(sc.b[1]));
-    let p = _mm512_fmadd_ps(num, p, _mm512_set1_ps(sc.b[0]));
-    let mut fs = _mm512_maskz_mul_ps(ok, num, p);
+    let (mut fs, ok, exceed) = series_tail(num, sc, alive);
     if CORR {
         fs = _mm512_mul_ps(fs, correction(k, gi, gj, ok));
     }
@@ -277,6 +271,24 @@ struct RowOffset {
     oi: u32,
 }
 
+/// The series kernel after its numerator q (lanes of `alive` intact): the intact test on q and
+/// the force factor q·(b0 + b1 q + b2 q² + b3 q³) on the lanes that stay intact. Returns
+/// (factor, intact lanes, lanes that break now).
+#[inline(always)]
+unsafe fn series_tail(
+    num: __m512,
+    sc: &SeriesConst,
+    alive: __mmask16,
+) -> (__m512, __mmask16, __mmask16) {
+    let ok = _mm512_mask_cmp_ps_mask::<_CMP_LE_OQ>(alive, num, _mm512_set1_ps(sc.q_t))
+        & _mm512_mask_cmp_ps_mask::<_CMP_GE_OQ>(alive, num, _mm512_set1_ps(sc.q_c));
+    let exceed = alive & !ok;
+    let p = _mm512_fmadd_ps(num, _mm512_set1_ps(sc.b[3]), _mm512_set1_ps(sc.b[2]));
+    let p = _mm512_fmadd_ps(num, p, _mm512_set1_ps(sc.b[1]));
+    let p = _mm512_fmadd_ps(num, p, _mm512_set1_ps(sc.b[0]));
+    (_mm512_maskz_mul_ps(ok, num, p), ok, exceed)
+}
+
 /// `bond16_series` without corrections, its constants read from the row's table: the hot path
 /// of the ice's bonds.
 #[inline(always)]
@@ -299,13 +311,7 @@ unsafe fn bond16_series_plain(
             _mm512_mul_ps(hz, _mm512_add_ps(_mm512_set1_ps(e.two_xi[2]), hz)),
         ),
     );
-    let ok = _mm512_mask_cmp_ps_mask::<_CMP_LE_OQ>(alive, num, _mm512_set1_ps(sc.q_t))
-        & _mm512_mask_cmp_ps_mask::<_CMP_GE_OQ>(alive, num, _mm512_set1_ps(sc.q_c));
-    let exceed = alive & !ok;
-    let p = _mm512_fmadd_ps(num, _mm512_set1_ps(sc.b[3]), _mm512_set1_ps(sc.b[2]));
-    let p = _mm512_fmadd_ps(num, p, _mm512_set1_ps(sc.b[1]));
-    let p = _mm512_fmadd_ps(num, p, _mm512_set1_ps(sc.b[0]));
-    let fs = _mm512_maskz_mul_ps(ok, num, p);
+    let (fs, _, exceed) = series_tail(num, sc, alive);
     Bond16 {
         fs,
         e: [
