@@ -520,6 +520,11 @@ pub(super) unsafe fn rows<const CORR: bool, const SERIES: bool, const CONTACT: b
                     f[1].wrapping_offset(i0),
                     f[2].wrapping_offset(i0),
                 ];
+                let gc = [
+                    g[0].wrapping_offset(i0),
+                    g[1].wrapping_offset(i0),
+                    g[2].wrapping_offset(i0),
+                ];
                 let mut acc = [zero; 3];
                 for e in table.iter() {
                     // Little-endian: the 16-bit word c of a row's bond words holds the bits of
@@ -545,11 +550,6 @@ pub(super) unsafe fn rows<const CORR: bool, const SERIES: bool, const CONTACT: b
                     }
                     let uj = load3(&uc, e.jrel, lanes);
                     let gj = if CORR {
-                        let gc = [
-                            g[0].wrapping_offset(i0),
-                            g[1].wrapping_offset(i0),
-                            g[2].wrapping_offset(i0),
-                        ];
                         load3(&gc, e.jrel, alive)
                     } else {
                         [zero; 3]
