@@ -256,8 +256,7 @@ impl SheetArgs {
             water: Water {
                 density: self.water_density,
                 gravity: self.gravity,
-                damping_per_s: 0.0,
-                drag_coefficient: 0.0,
+                ..Water::default()
             },
             horizon_ratio: self.m,
             surface_correction: self.surface_correction.surface(),

@@ -20,6 +20,42 @@ pub struct Water {
     /// sheet feels none and a free particle the drag of a cube, ½ ρ_w C_d dx² |v| v
     /// (`add_water_drag`, docs/model.md).
     pub drag_coefficient: f64,
+    /// How the water carries the ice: `eq9` (the paper) or `hydrostatic` ([`Buoyancy`]).
+    #[serde(skip_serializing_if = "is_default_buoyancy")]
+    pub buoyancy: Buoyancy,
+    /// For `hydrostatic`: how often the intact sheet (whose top stays dry) is found again
+    /// among the fragments (s of simulated time).
+    #[serde(skip_serializing_if = "is_default_sheet_interval")]
+    pub sheet_interval_s: f64,
+}
+
+/// The buoyancy model (`water.buoyancy`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Buoyancy {
+    /// Eq. 9, per particle: each particle is buoyed by the water its own cell displaces. A sheet
+    /// pushed down by more than its freeboard is then fully submerged and its support stops
+    /// growing: the foundation of plate theory holds only over the freeboard.
+    #[default]
+    Eq9,
+    /// Hydrostatic pressure ρ_w g·depth on the particles' open faces: the bottom face of a
+    /// particle with no intact bond to the one below, and the top face of one with no intact
+    /// bond above when water can stand on it. The intact sheet (the fragment that holds the
+    /// fixed edges, else the largest) keeps a dry top, so it rests on the Winkler foundation
+    /// k = ρ_w g of Hetényi, Croasdale and Lindqvist at any deflection; every other fragment is
+    /// flooded and feels Archimedes' force, which a free particle shares with Eq. 9.
+    Hydrostatic,
+}
+
+fn is_default_buoyancy(b: &Buoyancy) -> bool {
+    *b == Buoyancy::Eq9
+}
+
+/// Default of [`Water::sheet_interval_s`].
+pub const DEFAULT_SHEET_INTERVAL_S: f64 = 0.02;
+
+fn is_default_sheet_interval(v: &f64) -> bool {
+    *v == DEFAULT_SHEET_INTERVAL_S
 }
 
 impl Default for Water {
@@ -29,6 +65,8 @@ impl Default for Water {
             gravity: 9.81,
             damping_per_s: 0.0,
             drag_coefficient: 0.0,
+            buoyancy: Buoyancy::Eq9,
+            sheet_interval_s: DEFAULT_SHEET_INTERVAL_S,
         }
     }
 }
@@ -71,7 +109,14 @@ fn par_force_chunks(
 
 /// Adds gravity, buoyancy and water damping (force densities) to `body.force`.
 /// `z_ref` gives each particle's reference height; the current height is z_ref + u_z.
-pub fn add_gravity_buoyancy(body: &mut PdBody, z_ref: &[Real], water: &Water) {
+/// The buoyancy is Eq. 9's, or with `faces` the hydrostatic pressure on open faces
+/// ([`Buoyancy::Hydrostatic`]).
+pub fn add_gravity_buoyancy(
+    body: &mut PdBody,
+    z_ref: &[Real],
+    water: &Water,
+    faces: Option<&WaterFaces>,
+) {
     let dx = body.lattice.dx;
     let rho = body.pmb.density;
     let damp = water.damping_per_s;
@@ -84,9 +129,19 @@ pub fn add_gravity_buoyancy(body: &mut PdBody, z_ref: &[Real], water: &Water) {
     par_force_chunks(&mut body.force, |base, fx, fy, fz| {
         let n = fz.len();
         let (zr, uz) = (&z_ref[base..base + n], &uz[base..base + n]);
-        for ((f, z), u) in fz.iter_mut().zip(zr).zip(uz) {
-            let frac = ((half - (z + u)) * inv_dx).clamp(0.0, 1.0);
-            *f += g * (rw * frac - rhoi);
+        match faces {
+            None => {
+                for ((f, z), u) in fz.iter_mut().zip(zr).zip(uz) {
+                    let frac = ((half - (z + u)) * inv_dx).clamp(0.0, 1.0);
+                    *f += g * (rw * frac - rhoi);
+                }
+            }
+            Some(w) => {
+                let flags = &w.flags[base..base + n];
+                for (((f, z), u), fl) in fz.iter_mut().zip(zr).zip(uz).zip(flags) {
+                    *f += hydrostatic_force((z + u) as f64, dx, rho, water, *fl) as Real;
+                }
+            }
         }
         if kdamp > 0.0 {
             for l in 0..n {
@@ -99,6 +154,132 @@ pub fn add_gravity_buoyancy(body: &mut PdBody, z_ref: &[Real], water: &Water) {
             }
         }
     });
+}
+
+/// Open faces and dry tops of the particles for [`Buoyancy::Hydrostatic`], one byte each.
+#[derive(Clone, Debug, Default)]
+pub struct WaterFaces {
+    flags: Vec<u8>,
+    /// Broken pairs of the body already taken in.
+    seen: usize,
+    /// Particles of the lattice's layer (nx · ny): the index step to the particle above.
+    layer: usize,
+    /// Particles held by the boundary: the fragment that holds one is the intact sheet.
+    fixed: Vec<usize>,
+}
+
+/// No intact bond to the particle below: water pressure acts on the bottom face.
+const BOTTOM_OPEN: u8 = 1;
+/// No intact bond to the particle above.
+const TOP_OPEN: u8 = 2;
+/// Part of the intact sheet: no water stands on its top face.
+const DRY_TOP: u8 = 4;
+
+impl WaterFaces {
+    /// Faces of the intact lattice (bottom layer open below, top layer above), the whole
+    /// body the intact sheet; `fixed` lists the particles the boundary holds.
+    pub fn new(body: &PdBody, fixed: Vec<usize>) -> Self {
+        let l = &body.lattice;
+        let layer = l.nx * l.ny;
+        let n = body.len();
+        let mut flags = vec![DRY_TOP; n];
+        for (i, f) in flags.iter_mut().enumerate() {
+            let iz = i / layer;
+            if iz == 0 {
+                *f |= BOTTOM_OPEN;
+            }
+            if iz + 1 == l.nz {
+                *f |= TOP_OPEN;
+            }
+        }
+        let mut w = WaterFaces {
+            flags,
+            seen: 0,
+            layer,
+            fixed,
+        };
+        w.take_broken(body);
+        w
+    }
+
+    /// Takes in the bonds broken since the last call: a broken vertical nearest-neighbour bond
+    /// opens the faces it joined.
+    pub fn take_broken(&mut self, body: &PdBody) {
+        if self.seen > body.broken_pairs.len() {
+            // The body was restored from a checkpoint: start again from its list.
+            *self = WaterFaces::new_like(self, body);
+            return;
+        }
+        for &(i, j) in &body.broken_pairs[self.seen..] {
+            let (lo, hi) = (i.min(j) as usize, i.max(j) as usize);
+            if hi - lo == self.layer {
+                self.flags[lo] |= TOP_OPEN;
+                self.flags[hi] |= BOTTOM_OPEN;
+            }
+        }
+        self.seen = body.broken_pairs.len();
+    }
+
+    fn new_like(old: &WaterFaces, body: &PdBody) -> Self {
+        let mut w = WaterFaces::new(body, old.fixed.clone());
+        w.find_sheet(body);
+        w
+    }
+
+    /// Finds the intact sheet again among the fragments (connected components of intact
+    /// bonds): the one that holds a fixed particle, else the largest. Only its tops stay dry.
+    pub fn find_sheet(&mut self, body: &PdBody) {
+        let (id, sizes) = crate::analysis::fragments(body);
+        let mut sheet = vec![false; sizes.len()];
+        let mut any = false;
+        for &p in &self.fixed {
+            sheet[id[p] as usize] = true;
+            any = true;
+        }
+        if !any {
+            if let Some((big, _)) = sizes
+                .iter()
+                .enumerate()
+                .max_by_key(|(k, s)| (**s, usize::MAX - k))
+            {
+                sheet[big] = true;
+            }
+        }
+        for (f, &c) in self.flags.iter_mut().zip(&id) {
+            if sheet[c as usize] {
+                *f |= DRY_TOP;
+            } else {
+                *f &= !DRY_TOP;
+            }
+        }
+    }
+
+    /// Forgets what was seen (after the body's state was replaced).
+    pub fn reset(&mut self) {
+        self.seen = usize::MAX;
+    }
+
+    /// Number of particles whose top is dry (the intact sheet's).
+    pub fn dry_tops(&self) -> usize {
+        self.flags.iter().filter(|f| **f & DRY_TOP != 0).count()
+    }
+}
+
+/// Net vertical force density (N/m³) of gravity and hydrostatic pressure on one particle of
+/// size `dx` centred at height `z`: −g ρ_i, plus ρ_w g·depth/dx on an open bottom face, minus
+/// ρ_w g·depth/dx on an open, wet top face (depths below the waterline, ≥ 0). A particle open
+/// on both faces is buoyed by g ρ_w times its submerged fraction, as by Eq. 9.
+#[inline]
+pub fn hydrostatic_force(z: f64, dx: f64, rho_ice: f64, water: &Water, flags: u8) -> f64 {
+    let rho_g = water.density * water.gravity;
+    let mut f = -water.gravity * rho_ice;
+    if flags & BOTTOM_OPEN != 0 {
+        f += rho_g * (0.5 * dx - z).max(0.0) / dx;
+    }
+    if flags & TOP_OPEN != 0 && flags & DRY_TOP == 0 {
+        f -= rho_g * (-0.5 * dx - z).max(0.0) / dx;
+    }
+    f
 }
 
 /// Adds the quadratic drag of still water on broken ice (force densities) to `body.force`.
@@ -226,5 +407,67 @@ mod tests {
             .map(|k| gravity_buoyancy(-d + (k as f64 + 0.5) * dx, dx, rho, &w))
             .sum();
         assert!(net.abs() < 1e-9 * 9.81 * rho, "net {net}");
+    }
+
+    /// Net force per unit area (Pa) of a column of `n` cells with its bottom at depth `d`,
+    /// under the hydrostatic model, its top dry or wet.
+    fn column_pressure(d: f64, n: usize, dx: f64, rho: f64, w: &Water, dry: bool) -> f64 {
+        (0..n)
+            .map(|k| {
+                let mut fl = if dry { DRY_TOP } else { 0 };
+                if k == 0 {
+                    fl |= BOTTOM_OPEN;
+                }
+                if k + 1 == n {
+                    fl |= TOP_OPEN;
+                }
+                hydrostatic_force(-d + (k as f64 + 0.5) * dx, dx, rho, w, fl) * dx
+            })
+            .sum()
+    }
+
+    #[test]
+    fn hydrostatic_free_particle_is_eq9() {
+        // A particle open on both faces and wet on top is buoyed by its submerged fraction.
+        let w = Water::default();
+        let (dx, rho) = (0.125, 920.0);
+        for k in -40..=40 {
+            let z = k as f64 * 0.01;
+            let a = hydrostatic_force(z, dx, rho, &w, BOTTOM_OPEN | TOP_OPEN);
+            let b = gravity_buoyancy(z, dx, rho, &w);
+            assert!((a - b).abs() < 1e-9 * 9.81 * 1035.0, "z {z}: {a} vs {b}");
+        }
+    }
+
+    #[test]
+    fn hydrostatic_dry_sheet_is_a_winkler_foundation() {
+        // Archimedes' draft is the equilibrium of both; pushed down by w the dry-topped column
+        // is pushed back by ρ_w g w at any w (Winkler), the flooded one by at most its
+        // submerged weight (ρ_w − ρ_i) g h once its top is under water.
+        let w = Water::default();
+        let (dx, rho, n) = (0.125, 920.0, 4);
+        let h = n as f64 * dx;
+        let d = floating_draft(h, rho, &w);
+        let k = w.density * w.gravity;
+        for dry in [true, false] {
+            let p0 = column_pressure(d, n, dx, rho, &w, dry);
+            assert!(p0.abs() < 1e-9 * k, "equilibrium {p0}");
+        }
+        for sink in [0.01, 0.05, 0.2, 1.0] {
+            let dry = column_pressure(d + sink, n, dx, rho, &w, true);
+            assert!((dry - k * sink).abs() < 1e-9 * k, "dry, {sink} m: {dry}");
+            let wet = column_pressure(d + sink, n, dx, rho, &w, false);
+            let freeboard = h - d;
+            let expect = k * sink.min(freeboard);
+            assert!(
+                (wet - expect).abs() < 1e-9 * k,
+                "wet, {sink} m: {wet} vs {expect}"
+            );
+        }
+        // Eq. 9's column saturates the same way as the flooded one.
+        let eq9: f64 = (0..n)
+            .map(|j| gravity_buoyancy(-(d + 0.2) + (j as f64 + 0.5) * dx, dx, rho, &w) * dx)
+            .sum();
+        assert!((eq9 - k * (h - d)).abs() < 1e-6 * k, "Eq. 9 column {eq9}");
     }
 }

@@ -551,6 +551,16 @@ impl Scenario {
         if !(w.gravity.is_finite() && w.gravity >= 0.0) {
             return Err(bad("water.gravity", w.gravity, "must be ≥ 0"));
         }
+        if !(w.sheet_interval_s.is_finite()
+            && w.sheet_interval_s > 0.0
+            && w.sheet_interval_s <= 10.0)
+        {
+            return Err(bad(
+                "water.sheet_interval_s",
+                w.sheet_interval_s,
+                "must be in (0, 10] s",
+            ));
+        }
         if !(w.damping_per_s.is_finite() && w.damping_per_s >= 0.0) {
             return Err(bad("water.damping_per_s", w.damping_per_s, "must be ≥ 0"));
         }

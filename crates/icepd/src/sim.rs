@@ -46,6 +46,8 @@ pub struct Simulation {
     pub timings: StepTimings,
     /// Broken-bond share per particle, for the water drag (None without drag).
     pub exposure: Option<forces::Exposure>,
+    /// Open faces and dry tops for the hydrostatic buoyancy (None with Eq. 9's).
+    pub water_faces: Option<forces::WaterFaces>,
 }
 
 /// Accumulated wall time of the parts of a step (s).
@@ -223,6 +225,10 @@ impl Simulation {
         }
         let pos = xref.clone();
         let exposure = (s.water.drag_coefficient > 0.0).then(|| forces::Exposure::new(&ice));
+        let water_faces = (s.water.buoyancy == forces::Buoyancy::Hydrostatic).then(|| {
+            let fixed = (0..n).filter(|&i| bc.group[i] != 0).collect();
+            forces::WaterFaces::new(&ice, fixed)
+        });
         Ok(Simulation {
             // Resolved, so scenario.resolved.toml records the critical stretches in use.
             scenario: s.resolved(),
@@ -242,7 +248,13 @@ impl Simulation {
             load: [0.0; 3],
             timings: StepTimings::default(),
             exposure,
+            water_faces,
         })
+    }
+
+    /// Steps between searches for the intact sheet (hydrostatic buoyancy).
+    fn sheet_every(&self) -> u64 {
+        ((self.scenario.water.sheet_interval_s / self.dt).round() as u64).max(1)
     }
 
     pub fn resolved(&self) -> Resolved {
@@ -289,7 +301,15 @@ impl Simulation {
         let t1 = Instant::now();
         self.ice.compute_bond_forces();
         let t2 = Instant::now();
-        forces::add_gravity_buoyancy(&mut self.ice, &self.xref[2], &self.scenario.water);
+        let every = self.sheet_every();
+        if let Some(w) = &mut self.water_faces {
+            w.take_broken(&self.ice);
+            if self.step.is_multiple_of(every) {
+                w.find_sheet(&self.ice);
+            }
+        }
+        let w = &self.scenario.water;
+        forces::add_gravity_buoyancy(&mut self.ice, &self.xref[2], w, self.water_faces.as_ref());
         if let Some(e) = &mut self.exposure {
             e.update(&self.ice);
             let w = &self.scenario.water;
@@ -733,6 +753,9 @@ fn read_checkpoint(dir: &Path, sim: &mut Simulation) -> Result<LoopState, SimErr
         sim.ice.read_state(d)?;
         if let Some(e) = &mut sim.exposure {
             e.reset();
+        }
+        if let Some(w) = &mut sim.water_faces {
+            w.reset();
         }
         sim.ice_contact.read_state(d)?;
         LoopState::read(d)

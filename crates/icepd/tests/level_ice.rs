@@ -126,7 +126,6 @@ fn cylinder_pushed_through_a_sheet_breaks_it_and_meets_resistance() {
         summary.mean_resistance_n
     );
     assert!(summary.max_resistance_n > summary.mean_resistance_n);
-    assert!(summary.fragments == 0 || summary.fragments >= 1);
     let csv = std::fs::read_to_string(dir.join("ice_load.csv")).unwrap();
     assert!(csv.starts_with("t_s,fx_n,fy_n,fz_n"));
     assert!(csv.lines().count() > 10);
