@@ -8,6 +8,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 pub mod cmd_bench;
+pub mod cmd_croasdale;
 pub mod cmd_lindqvist;
 pub mod cmd_period;
 pub mod cmd_run;
@@ -43,6 +44,8 @@ pub enum Command {
     Bench(cmd_bench::BenchArgs),
     /// Lindqvist's empirical level-ice resistance (Eqs. 12–16), defaults from the paper's Table 4.
     Lindqvist(cmd_lindqvist::LindqvistArgs),
+    /// Croasdale's 2-D breaking load of level ice on a sloping structure (a check of bending failure).
+    Croasdale(cmd_croasdale::CroasdaleArgs),
     /// Parameter study: a base scenario run over varied values (paper Sections 5.2–5.4).
     Sweep(cmd_sweep::SweepArgs),
     /// Benchmarks against closed forms: static deflection of a floating strip and plate.
@@ -232,6 +235,7 @@ fn run_in_pool(cli: Cli) -> Result<()> {
         Command::Specimen(a) => cmd_specimen(&a),
         Command::Convergence(a) => convergence::run(&a),
         Command::Lindqvist(a) => cmd_lindqvist::run(&a),
+        Command::Croasdale(a) => cmd_croasdale::run(&a),
         Command::Bench(a) => cmd_bench::run(&a),
         Command::Sweep(a) => cmd_sweep::run(&a),
         Command::Verify(a) => cmd_verify::run(&a),

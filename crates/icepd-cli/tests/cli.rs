@@ -584,3 +584,19 @@ fn period_reads_a_load_history_and_names_a_missing_column() {
         "{err}"
     );
 }
+
+#[test]
+fn croasdale_json_and_a_bad_slope() {
+    let d = scratch("croasdale");
+    let (code, out, err) = icepd(&["croasdale", "--width", "2", "--json"], &d);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).expect("JSON");
+    // 0.68 σ_f (ρ_w g h⁵/E)^¼ × 2 m for the paper's 0.5 m ice: 2 × 15.68 kN.
+    let vz = v["vertical_n"].as_f64().unwrap();
+    assert!((vz / 31_366.0 - 1.0).abs() < 1e-3, "V = {vz}");
+    let h = v["horizontal_n"].as_f64().unwrap();
+    assert!((h / vz - 20f64.to_radians().tan()).abs() < 1e-9);
+    let (code, _, err) = icepd(&["croasdale", "--slope-deg", "95"], &d);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--slope-deg 95") && err.contains("< 90"), "{err}");
+}
