@@ -598,5 +598,8 @@ fn croasdale_json_and_a_bad_slope() {
     assert!((h / vz - 20f64.to_radians().tan()).abs() < 1e-9);
     let (code, _, err) = icepd(&["croasdale", "--slope-deg", "95"], &d);
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains("--slope-deg 95") && err.contains("< 90"), "{err}");
+    assert!(
+        err.contains("--slope-deg 95") && err.contains("< 90"),
+        "{err}"
+    );
 }

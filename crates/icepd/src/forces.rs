@@ -137,9 +137,16 @@ pub fn add_gravity_buoyancy(
                 }
             }
             Some(w) => {
-                let flags = &w.flags[base..base + n];
-                for (((f, z), u), fl) in fz.iter_mut().zip(zr).zip(uz).zip(flags) {
-                    *f += hydrostatic_force((z + u) as f64, dx, rho, water, *fl) as Real;
+                let (flags, layer) = (&w.flags, w.layer);
+                for (l, ((f, z), u)) in fz.iter_mut().zip(zr).zip(uz).enumerate() {
+                    let i = base + l;
+                    let mut fl = flags[i];
+                    // A crack inside the sheet (both faces in it) stays dry: pressure on only
+                    // its upper face would lift the sheet by water that is not there.
+                    if fl & DRY_TOP != 0 && i >= layer && flags[i - layer] & DRY_TOP != 0 {
+                        fl &= !BOTTOM_OPEN;
+                    }
+                    *f += hydrostatic_force((z + u) as f64, dx, rho, water, fl) as Real;
                 }
             }
         }
@@ -172,7 +179,8 @@ pub struct WaterFaces {
 const BOTTOM_OPEN: u8 = 1;
 /// No intact bond to the particle above.
 const TOP_OPEN: u8 = 2;
-/// Part of the intact sheet: no water stands on its top face.
+/// Part of the intact sheet: no water stands on its top face, nor in a crack between it and
+/// a particle of the sheet below (the water under the sheet cannot reach inside it).
 const DRY_TOP: u8 = 4;
 
 impl WaterFaces {

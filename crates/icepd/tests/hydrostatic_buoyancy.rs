@@ -36,7 +36,29 @@ images = false
 
 /// Net vertical force on the ice (N) after one step with every particle moved down by `sink`.
 fn net_vertical_force(buoyancy: &str, sink: f64) -> f64 {
+    net_vertical_force_cracked(buoyancy, sink, false)
+}
+
+/// The same, optionally with every vertical nearest-neighbour bond between the second and
+/// third layers broken: a horizontal crack through the sheet, which stays one piece through
+/// its longer bonds.
+fn net_vertical_force_cracked(buoyancy: &str, sink: f64, crack: bool) -> f64 {
     let mut sim = Simulation::new(&sheet(buoyancy, "")).unwrap();
+    if crack {
+        let l = sim.ice.lattice.clone();
+        let up = sim
+            .ice
+            .stencil
+            .half
+            .iter()
+            .position(|o| o.d == [0, 0, 1])
+            .unwrap();
+        for iy in 0..l.ny {
+            for ix in 0..l.nx {
+                sim.ice.break_bond(up, l.index(ix, iy, 1));
+            }
+        }
+    }
     sim.ice.u[2].iter_mut().for_each(|u| *u = -sink as Real);
     sim.step();
     let vol = sim.ice.lattice.volume();
@@ -80,4 +102,17 @@ fn pushed_down_sheet_rests_on_a_winkler_foundation() {
             "Eq. 9, {sink} m: {eq9} N vs {capped} N"
         );
     }
+}
+
+#[test]
+fn a_crack_inside_the_sheet_stays_dry() {
+    // Water under the sheet cannot reach a crack inside it: the sheet pushed down 0.3 m is
+    // pushed back by the same ρ_w g w with the crack as without (pressure on the crack's upper
+    // face alone would add ρ_w g · depth over the whole sheet).
+    let whole = net_vertical_force_cracked("hydrostatic", 0.3, false);
+    let cracked = net_vertical_force_cracked("hydrostatic", 0.3, true);
+    assert!(
+        (cracked - whole).abs() < 1e-3 * whole,
+        "cracked {cracked} N vs whole {whole} N"
+    );
 }
