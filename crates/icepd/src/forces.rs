@@ -38,12 +38,11 @@ pub enum Buoyancy {
     /// growing: the foundation of plate theory holds only over the freeboard.
     #[default]
     Eq9,
-    /// Hydrostatic pressure ρ_w g·depth on the particles' open faces: the bottom face of a
-    /// particle with no intact bond to the one below, and the top face of one with no intact
-    /// bond above when water can stand on it. The intact sheet (the fragment that holds the
-    /// fixed edges, else the largest) keeps a dry top, so it rests on the Winkler foundation
-    /// k = ρ_w g of Hetényi, Croasdale and Lindqvist at any deflection; every other fragment is
-    /// flooded and feels Archimedes' force, which a free particle shares with Eq. 9.
+    /// The intact sheet (the fragment that holds the fixed edges, else the largest) carried
+    /// by the water's pressure ρ_w g·depth on its underside, its top dry: the Winkler
+    /// foundation k = ρ_w g of Hetényi, Croasdale and Lindqvist at any deflection. Every other
+    /// fragment is flooded and buoyed as by Eq. 9, particle by particle (Archimedes' force,
+    /// whatever the fragment's orientation).
     Hydrostatic,
 }
 
@@ -137,16 +136,10 @@ pub fn add_gravity_buoyancy(
                 }
             }
             Some(w) => {
-                let (flags, layer) = (&w.flags, w.layer);
                 for (l, ((f, z), u)) in fz.iter_mut().zip(zr).zip(uz).enumerate() {
                     let i = base + l;
-                    let mut fl = flags[i];
-                    // A crack inside the sheet (both faces in it) stays dry: pressure on only
-                    // its upper face would lift the sheet by water that is not there.
-                    if fl & DRY_TOP != 0 && i >= layer && flags[i - layer] & DRY_TOP != 0 {
-                        fl &= !BOTTOM_OPEN;
-                    }
-                    *f += hydrostatic_force((z + u) as f64, dx, rho, water, fl) as Real;
+                    let sheet = (w.flags[i] & IN_SHEET != 0).then(|| w.wet_bottom(i));
+                    *f += hydrostatic_force((z + u) as f64, dx, rho, water, sheet) as Real;
                 }
             }
         }
@@ -163,47 +156,38 @@ pub fn add_gravity_buoyancy(
     });
 }
 
-/// Open faces and dry tops of the particles for [`Buoyancy::Hydrostatic`], one byte each.
+/// Which particles belong to the intact sheet and which of them have water under them, for
+/// [`Buoyancy::Hydrostatic`], one byte each.
 #[derive(Clone, Debug, Default)]
 pub struct WaterFaces {
     flags: Vec<u8>,
     /// Broken pairs of the body already taken in.
     seen: usize,
-    /// Particles of the lattice's layer (nx · ny): the index step to the particle above.
-    layer: usize,
+    /// Lattice size (nx, ny): the particle above `i` is `i + nx·ny`.
+    nx: usize,
+    ny: usize,
     /// Particles held by the boundary: the fragment that holds one is the intact sheet.
     fixed: Vec<usize>,
 }
 
-/// No intact bond to the particle below: water pressure acts on the bottom face.
+/// No intact bond to the particle below: the bottom face is open.
 const BOTTOM_OPEN: u8 = 1;
-/// No intact bond to the particle above.
-const TOP_OPEN: u8 = 2;
-/// Part of the intact sheet: no water stands on its top face, nor in a crack between it and
-/// a particle of the sheet below (the water under the sheet cannot reach inside it).
-const DRY_TOP: u8 = 4;
+/// Part of the intact sheet.
+const IN_SHEET: u8 = 2;
 
 impl WaterFaces {
-    /// Faces of the intact lattice (bottom layer open below, top layer above), the whole
-    /// body the intact sheet; `fixed` lists the particles the boundary holds.
+    /// The intact lattice (bottom layer open below), the whole body the intact sheet;
+    /// `fixed` lists the particles the boundary holds.
     pub fn new(body: &PdBody, fixed: Vec<usize>) -> Self {
         let l = &body.lattice;
         let layer = l.nx * l.ny;
-        let n = body.len();
-        let mut flags = vec![DRY_TOP; n];
-        for (i, f) in flags.iter_mut().enumerate() {
-            let iz = i / layer;
-            if iz == 0 {
-                *f |= BOTTOM_OPEN;
-            }
-            if iz + 1 == l.nz {
-                *f |= TOP_OPEN;
-            }
-        }
+        let mut flags = vec![IN_SHEET; body.len()];
+        flags[..layer].iter_mut().for_each(|f| *f |= BOTTOM_OPEN);
         let mut w = WaterFaces {
             flags,
             seen: 0,
-            layer,
+            nx: l.nx,
+            ny: l.ny,
             fixed,
         };
         w.take_broken(body);
@@ -211,53 +195,47 @@ impl WaterFaces {
     }
 
     /// Takes in the bonds broken since the last call: a broken vertical nearest-neighbour bond
-    /// opens the faces it joined.
+    /// opens the bottom face of the upper particle.
     pub fn take_broken(&mut self, body: &PdBody) {
         if self.seen > body.broken_pairs.len() {
             // The body was restored from a checkpoint: start again from its list.
-            *self = WaterFaces::new_like(self, body);
+            let mut w = WaterFaces::new(body, std::mem::take(&mut self.fixed));
+            w.find_sheet(body);
+            *self = w;
             return;
         }
+        let layer = self.nx * self.ny;
         for &(i, j) in &body.broken_pairs[self.seen..] {
             let (lo, hi) = (i.min(j) as usize, i.max(j) as usize);
-            if hi - lo == self.layer {
-                self.flags[lo] |= TOP_OPEN;
+            // Same column, one layer up (index arithmetic alone could alias on a lattice
+            // narrower than the stencil).
+            if hi - lo == layer && hi % self.nx == lo % self.nx {
                 self.flags[hi] |= BOTTOM_OPEN;
             }
         }
         self.seen = body.broken_pairs.len();
     }
 
-    fn new_like(old: &WaterFaces, body: &PdBody) -> Self {
-        let mut w = WaterFaces::new(body, old.fixed.clone());
-        w.find_sheet(body);
-        w
-    }
-
     /// Finds the intact sheet again among the fragments (connected components of intact
-    /// bonds): the one that holds a fixed particle, else the largest. Only its tops stay dry.
+    /// bonds): the one that holds a fixed particle, else the largest.
     pub fn find_sheet(&mut self, body: &PdBody) {
         let (id, sizes) = crate::analysis::fragments(body);
         let mut sheet = vec![false; sizes.len()];
-        let mut any = false;
         for &p in &self.fixed {
             sheet[id[p] as usize] = true;
-            any = true;
         }
-        if !any {
-            if let Some((big, _)) = sizes
-                .iter()
-                .enumerate()
-                .max_by_key(|(k, s)| (**s, usize::MAX - k))
-            {
+        if self.fixed.is_empty() {
+            // The largest; the first of equal ones.
+            let big = (0..sizes.len()).rev().max_by_key(|&k| sizes[k]);
+            if let Some(big) = big {
                 sheet[big] = true;
             }
         }
         for (f, &c) in self.flags.iter_mut().zip(&id) {
             if sheet[c as usize] {
-                *f |= DRY_TOP;
+                *f |= IN_SHEET;
             } else {
-                *f &= !DRY_TOP;
+                *f &= !IN_SHEET;
             }
         }
     }
@@ -267,27 +245,37 @@ impl WaterFaces {
         self.seen = usize::MAX;
     }
 
-    /// Number of particles whose top is dry (the intact sheet's).
-    pub fn dry_tops(&self) -> usize {
-        self.flags.iter().filter(|f| **f & DRY_TOP != 0).count()
+    /// Number of particles of the intact sheet.
+    pub fn sheet_particles(&self) -> usize {
+        self.flags.iter().filter(|f| **f & IN_SHEET != 0).count()
+    }
+
+    /// Whether particle `i` of the intact sheet has water under it: its bottom face is open
+    /// and the particle below is not part of the sheet (a crack inside the sheet stays dry:
+    /// the water under the sheet cannot reach it).
+    #[inline]
+    fn wet_bottom(&self, i: usize) -> bool {
+        let layer = self.nx * self.ny;
+        self.flags[i] & BOTTOM_OPEN != 0 && (i < layer || self.flags[i - layer] & IN_SHEET == 0)
     }
 }
 
-/// Net vertical force density (N/m³) of gravity and hydrostatic pressure on one particle of
-/// size `dx` centred at height `z`: −g ρ_i, plus ρ_w g·depth/dx on an open bottom face, minus
-/// ρ_w g·depth/dx on an open, wet top face (depths below the waterline, ≥ 0). A particle open
-/// on both faces is buoyed by g ρ_w times its submerged fraction, as by Eq. 9.
+/// Net vertical force density (N/m³) on one particle of size `dx` centred at height `z` under
+/// [`Buoyancy::Hydrostatic`]: in the intact sheet, −g ρ_i plus the pressure ρ_w g·depth/dx on
+/// its bottom face when water is under it (depth of the face below the waterline, ≥ 0);
+/// elsewhere Eq. 9's [`gravity_buoyancy`].
 #[inline]
-pub fn hydrostatic_force(z: f64, dx: f64, rho_ice: f64, water: &Water, flags: u8) -> f64 {
-    let rho_g = water.density * water.gravity;
-    let mut f = -water.gravity * rho_ice;
-    if flags & BOTTOM_OPEN != 0 {
-        f += rho_g * (0.5 * dx - z).max(0.0) / dx;
+pub fn hydrostatic_force(z: f64, dx: f64, rho_ice: f64, water: &Water, sheet: Option<bool>) -> f64 {
+    match sheet {
+        None => gravity_buoyancy(z, dx, rho_ice, water),
+        Some(wet_bottom) => {
+            let mut f = -water.gravity * rho_ice;
+            if wet_bottom {
+                f += water.density * water.gravity * (0.5 * dx - z).max(0.0) / dx;
+            }
+            f
+        }
     }
-    if flags & TOP_OPEN != 0 && flags & DRY_TOP == 0 {
-        f -= rho_g * (-0.5 * dx - z).max(0.0) / dx;
-    }
-    f
 }
 
 /// Adds the quadratic drag of still water on broken ice (force densities) to `body.force`.
@@ -418,32 +406,24 @@ mod tests {
     }
 
     /// Net force per unit area (Pa) of a column of `n` cells with its bottom at depth `d`,
-    /// under the hydrostatic model, its top dry or wet.
-    fn column_pressure(d: f64, n: usize, dx: f64, rho: f64, w: &Water, dry: bool) -> f64 {
+    /// under the hydrostatic model, in the intact sheet or a flooded fragment.
+    fn column_pressure(d: f64, n: usize, dx: f64, rho: f64, w: &Water, sheet: bool) -> f64 {
         (0..n)
             .map(|k| {
-                let mut fl = if dry { DRY_TOP } else { 0 };
-                if k == 0 {
-                    fl |= BOTTOM_OPEN;
-                }
-                if k + 1 == n {
-                    fl |= TOP_OPEN;
-                }
-                hydrostatic_force(-d + (k as f64 + 0.5) * dx, dx, rho, w, fl) * dx
+                let z = -d + (k as f64 + 0.5) * dx;
+                hydrostatic_force(z, dx, rho, w, sheet.then_some(k == 0)) * dx
             })
             .sum()
     }
 
     #[test]
-    fn hydrostatic_free_particle_is_eq9() {
-        // A particle open on both faces and wet on top is buoyed by its submerged fraction.
+    fn hydrostatic_fragment_is_eq9() {
         let w = Water::default();
         let (dx, rho) = (0.125, 920.0);
         for k in -40..=40 {
             let z = k as f64 * 0.01;
-            let a = hydrostatic_force(z, dx, rho, &w, BOTTOM_OPEN | TOP_OPEN);
-            let b = gravity_buoyancy(z, dx, rho, &w);
-            assert!((a - b).abs() < 1e-9 * 9.81 * 1035.0, "z {z}: {a} vs {b}");
+            let a = hydrostatic_force(z, dx, rho, &w, None);
+            assert_eq!(a, gravity_buoyancy(z, dx, rho, &w), "z {z}");
         }
     }
 
