@@ -41,6 +41,10 @@ pub struct RunArgs {
     /// resolve to the same one.
     #[arg(long, value_name = "DIR")]
     pub resume: Option<PathBuf>,
+    /// Set a scenario key before the run (repeatable), e.g. `--set water.buoyancy=hydrostatic`
+    /// or `--set ice.layers=2`. VALUE is TOML (a number, true, "text"); a bare word is text.
+    #[arg(long = "set", value_name = "KEY=VALUE", conflicts_with = "resume")]
+    pub set: Vec<String>,
     /// Write a checkpoint every N steps (overrides run.checkpoint_every_steps; 0 = off).
     #[arg(long, value_name = "N")]
     pub checkpoint_every_steps: Option<u64>,
@@ -60,10 +64,19 @@ pub struct CheckArgs {
     /// Accept a time step above the stable limit, or a memory estimate above the machine's RAM.
     #[arg(long)]
     pub force: bool,
+    /// Set a scenario key (repeatable), as for `icepd run`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
 }
 
 /// Reads and validates a scenario; errors name the file and the key or line.
 pub fn load(path: Option<&Path>) -> Result<(Scenario, String)> {
+    load_with(path, &[])
+}
+
+/// [`load`] with `KEY=VALUE` settings applied first (the command line's `--set`); an unknown
+/// key path or a bad value is an input error that names it.
+pub fn load_with(path: Option<&Path>, sets: &[String]) -> Result<(Scenario, String)> {
     let (text, name) = match path {
         Some(p) => (
             std::fs::read_to_string(p)
@@ -77,7 +90,12 @@ pub fn load(path: Option<&Path>) -> Result<(Scenario, String)> {
     let shown = path
         .map(|p| p.display().to_string())
         .unwrap_or_else(|| "scenarios/demo.toml (built in)".into());
-    let s = Scenario::from_toml(&text).map_err(|e| input_error(format!("{shown}: {e}")))?;
+    if sets.is_empty() {
+        let s = Scenario::from_toml(&text).map_err(|e| input_error(format!("{shown}: {e}")))?;
+        return Ok((s, name));
+    }
+    let s = icepd::sweep::scenario_with_settings(&text, sets)
+        .map_err(|e| input_error(format!("{shown}: {e}")))?;
     Ok((s, name))
 }
 
@@ -122,7 +140,7 @@ fn shown_name(path: Option<&Path>) -> String {
 }
 
 pub fn check(a: &CheckArgs) -> Result<()> {
-    let (s, _) = load(a.scenario.as_deref())?;
+    let (s, _) = load_with(a.scenario.as_deref(), &a.set)?;
     let sim = preflight(&s, &shown_name(a.scenario.as_deref()), a.force)?;
     let r = sim.resolved();
     // Rough wall-time estimate from the measured kernel throughput on this machine class.
@@ -278,7 +296,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
             (s, name, shown, dir.clone())
         }
         None => {
-            let (mut s, name) = load(a.scenario.as_deref())?;
+            let (mut s, name) = load_with(a.scenario.as_deref(), &a.set)?;
             apply_overrides(a, &mut s)?;
             // Without --out, a fresh folder: runs/<name>, or runs/<name>-2, -3, … if taken.
             let out = a

@@ -603,3 +603,21 @@ fn croasdale_json_and_a_bad_slope() {
         "{err}"
     );
 }
+
+#[test]
+fn run_and_check_take_settings_and_name_a_bad_key() {
+    let d = scratch("set");
+    let (code, out, err) = icepd(&["check", "--set", "ice.layers=2", "--json"], &d);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).expect("JSON");
+    // The demo's 0.75 m sheet with 2 particles through it instead of 3.
+    assert_eq!(v["lattice"][2].as_u64(), Some(2), "{v}");
+    assert_eq!(v["dx_m"].as_f64(), Some(0.375));
+    let (code, _, err) = icepd(&["run", "--set", "water.bouyancy=hydrostatic"], &d);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("water.bouyancy"), "{err}");
+    assert!(
+        !d.join("runs").exists(),
+        "nothing written for a refused run"
+    );
+}

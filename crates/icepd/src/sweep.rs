@@ -253,6 +253,17 @@ pub fn scenario_with(base: &Table, overrides: &[(String, Value)]) -> Result<Scen
     Ok(s)
 }
 
+/// A scenario from its TOML `text` with `KEY=VALUE` settings (the command line's `--set`,
+/// [`parse_setting`]) applied in order, validated; errors name the key path.
+pub fn scenario_with_settings(text: &str, settings: &[String]) -> Result<Scenario, String> {
+    let base: Table = text.parse().map_err(|e: toml::de::Error| e.to_string())?;
+    let overrides = settings
+        .iter()
+        .map(|a| parse_setting(a))
+        .collect::<Result<Vec<_>, _>>()?;
+    scenario_with(&base, &overrides)
+}
+
 /// Turns a deserialisation error into "path = value: what is wrong". toml reports the table
 /// the error is in on a line "in `a.b`"; an unknown field is then `a.b.<field>`.
 fn describe_de_error(e: &toml::de::Error, overrides: &[(String, Value)]) -> String {
