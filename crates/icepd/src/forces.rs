@@ -108,8 +108,8 @@ fn par_force_chunks(
 
 /// Adds gravity, buoyancy and water damping (force densities) to `body.force`.
 /// `z_ref` gives each particle's reference height; the current height is z_ref + u_z.
-/// The buoyancy is Eq. 9's, or with `faces` the hydrostatic pressure on open faces
-/// ([`Buoyancy::Hydrostatic`]).
+/// The buoyancy is Eq. 9's, or with `faces` (the intact sheet and its wet bottom faces) that
+/// of [`Buoyancy::Hydrostatic`].
 pub fn add_gravity_buoyancy(
     body: &mut PdBody,
     z_ref: &[Real],
@@ -243,11 +243,6 @@ impl WaterFaces {
     /// Forgets what was seen (after the body's state was replaced).
     pub fn reset(&mut self) {
         self.seen = usize::MAX;
-    }
-
-    /// Number of particles of the intact sheet.
-    pub fn sheet_particles(&self) -> usize {
-        self.flags.iter().filter(|f| **f & IN_SHEET != 0).count()
     }
 
     /// Whether particle `i` of the intact sheet has water under it: its bottom face is open
