@@ -46,7 +46,7 @@ pub struct Simulation {
     pub timings: StepTimings,
     /// Broken-bond share per particle, for the water drag (None without drag).
     pub exposure: Option<forces::Exposure>,
-    /// Open faces and dry tops for the hydrostatic buoyancy (None with Eq. 9's).
+    /// The intact sheet and its wet bottom faces, for the hydrostatic buoyancy (None with Eq. 9).
     pub water_faces: Option<forces::WaterFaces>,
 }
 
