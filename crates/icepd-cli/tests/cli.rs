@@ -464,7 +464,10 @@ fn shipped_sweeps_are_valid() {
             n += 1;
         }
     }
-    assert_eq!(n, 5, "the paper's five studies");
+    assert_eq!(
+        n, 6,
+        "the paper's five studies and Case II read with both strengths held"
+    );
     let load = |f: &str| icepd::sweep::Sweep::load(&root.join("sweeps").join(f)).unwrap();
     // 4 layers through the thickness: dx = h/4.
     let t = load("paper-5.2-thickness.toml");
@@ -488,6 +491,17 @@ fn shipped_sweeps_are_valid() {
         assert!((sigma / 5.3e6 - 1.0).abs() < 1e-12, "{}", c.name);
         assert_eq!(c.scenario.ice.s0_tension(), 0.000625);
     }
+    // The other reading of Case II: the tensile strength E·s0t held at 1.125 MPa as well.
+    let c2b = load("paper-5.4-case2-both-strengths.toml");
+    assert_eq!(c2b.cases.len(), 7);
+    for c in &c2b.cases {
+        let ice = &c.scenario.ice;
+        let sigma_c = ice.youngs_modulus_pa * ice.s0_compression();
+        let sigma_t = ice.youngs_modulus_pa * ice.s0_tension();
+        assert!((sigma_c / 5.3e6 - 1.0).abs() < 1e-12, "{}", c.name);
+        assert!((sigma_t / 1.125e6 - 1.0).abs() < 1e-12, "{}", c.name);
+    }
+    assert!((c2b.cases[6].scenario.ice.s0_tension() - 0.000375).abs() < 1e-15);
     let c3 = load("paper-5.4-case3-compressive-strength.toml");
     assert_eq!(c3.cases.len(), 11);
     assert_eq!(c3.cases[10].scenario.ice.s0_compression(), 6.0e6 / 1.8e9);
