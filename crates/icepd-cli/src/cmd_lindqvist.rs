@@ -3,15 +3,13 @@
 //! submersion term), so the bare command prints the first Lindqvist row of Table 5.
 //! All values are SI (m, Pa, kg/m³, m/s²), angles in degrees, speed in knots or m/s.
 
+use crate::speed_args::SpeedArgs;
 use anyhow::{bail, Result};
 use icepd::empirical::{lindqvist, LindqvistError, LindqvistInput, LindqvistResult, KNOT_MS};
 
 fn table4() -> LindqvistInput {
     LindqvistInput::default()
 }
-
-/// Default speed in knots (Table 5: 3 kn).
-const DEFAULT_SPEED_KN: f64 = 3.0;
 
 /// Lindqvist (1989) empirical level-ice resistance, Eqs. 12-16 of Xue et al. (2019).
 /// Every flag defaults to Table 4 (h = 0.5 m, 3 kn); units are SI, angles in degrees.
@@ -65,17 +63,8 @@ pub struct LindqvistArgs {
         default_value_t = table4().thickness_m
     )]
     pub thickness: f64,
-    /// Ship speed in knots [default: 3 kn when neither speed flag is given]
-    #[arg(
-        long,
-        value_name = "KN",
-        allow_negative_numbers = true,
-        conflicts_with = "speed_ms"
-    )]
-    pub speed_kn: Option<f64>,
-    /// Ship speed in m/s (alternative to --speed-kn)
-    #[arg(long, value_name = "M/S", allow_negative_numbers = true)]
-    pub speed_ms: Option<f64>,
+    #[command(flatten)]
+    pub speed: SpeedArgs,
     /// Flexural strength of ice sigma_f (Pa)
     #[arg(
         long,
@@ -171,24 +160,9 @@ fn flag_of(field: &str, speed_flag: &'static str) -> &'static str {
 }
 
 impl LindqvistArgs {
-    /// The speed flag in effect and the speed in m/s.
-    fn speed(&self) -> Result<(&'static str, f64)> {
-        let (flag, value, ms) = match (self.speed_kn, self.speed_ms) {
-            (Some(_), Some(_)) => bail!("--speed-kn and --speed-ms are mutually exclusive"),
-            (Some(kn), None) => ("--speed-kn", kn, kn * KNOT_MS),
-            (None, Some(ms)) => ("--speed-ms", ms, ms),
-            (None, None) => ("--speed-kn", DEFAULT_SPEED_KN, DEFAULT_SPEED_KN * KNOT_MS),
-        };
-        if !(value.is_finite() && value >= 0.0) {
-            let unit = if flag == "--speed-kn" { "kn" } else { "m/s" };
-            bail!("{flag} = {value} is out of range: allowed >= 0 {unit}");
-        }
-        Ok((flag, ms))
-    }
-
     /// Builds and validates the library input; errors name the flag and its allowed range.
     pub fn to_input(&self) -> Result<LindqvistInput> {
-        let (speed_flag, speed_ms) = self.speed()?;
+        let (speed_flag, speed_ms) = self.speed.resolve()?;
         let input = LindqvistInput {
             length_m: self.length,
             breadth_m: self.breadth,

@@ -11,10 +11,12 @@ pub mod cmd_bench;
 pub mod cmd_croasdale;
 pub mod cmd_lindqvist;
 pub mod cmd_period;
+pub mod cmd_riska;
 pub mod cmd_run;
 pub mod cmd_sweep;
 pub mod cmd_verify;
 pub mod convergence;
+pub mod speed_args;
 
 #[derive(Parser, Debug)]
 #[command(
@@ -46,6 +48,8 @@ pub enum Command {
     Lindqvist(cmd_lindqvist::LindqvistArgs),
     /// Croasdale's 2-D breaking load of level ice on a sloping structure (a check of bending failure).
     Croasdale(cmd_croasdale::CroasdaleArgs),
+    /// Riska's level-ice resistance (Finnish-Swedish Ice Class Rules), a second empirical reference.
+    Riska(cmd_riska::RiskaArgs),
     /// Parameter study: a base scenario run over varied values (paper Sections 5.2–5.4).
     Sweep(cmd_sweep::SweepArgs),
     /// Benchmarks against closed forms: static deflection of a floating strip and plate.
@@ -236,6 +240,7 @@ fn run_in_pool(cli: Cli) -> Result<()> {
         Command::Convergence(a) => convergence::run(&a),
         Command::Lindqvist(a) => cmd_lindqvist::run(&a),
         Command::Croasdale(a) => cmd_croasdale::run(&a),
+        Command::Riska(a) => cmd_riska::run(&a),
         Command::Bench(a) => cmd_bench::run(&a),
         Command::Sweep(a) => cmd_sweep::run(&a),
         Command::Verify(a) => cmd_verify::run(&a),

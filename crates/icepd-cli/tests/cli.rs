@@ -619,6 +619,29 @@ fn croasdale_json_and_a_bad_slope() {
 }
 
 #[test]
+fn riska_json_speed_units_and_a_bad_midbody() {
+    let d = scratch("riska");
+    let (code, out, err) = icepd(&["riska", "--json"], &d);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).expect("JSON");
+    // The paper's icebreaker in 0.5 m ice at 3 kn, hand calculation in `empirical::riska`.
+    let r = v["r_n"].as_f64().unwrap();
+    assert!((r - 295_552.0).abs() < 3.0, "R = {r}");
+    // 3 kn given in m/s is the same ship.
+    let (code, out, err) = icepd(&["riska", "--json", "--speed-ms", "1.5433333333333334"], &d);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).expect("JSON");
+    assert!((v["r_n"].as_f64().unwrap() - r).abs() < 1e-6);
+    // A midbody longer than the ship leaves no room for the bow.
+    let (code, _, err) = icepd(&["riska", "--parallel-length", "90"], &d);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("--parallel-length 90") && err.contains("≤ length_m"),
+        "{err}"
+    );
+}
+
+#[test]
 fn run_and_check_take_settings_and_name_a_bad_key() {
     let d = scratch("set");
     let (code, out, err) = icepd(&["check", "--set", "ice.layers=2", "--json"], &d);

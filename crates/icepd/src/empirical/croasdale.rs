@@ -16,8 +16,8 @@
 //! the slope and the speed. The edge then sits `w₀ = 2 V β / k` below its floating level and
 //! the crack opens π/(4β) from the edge.
 
+use super::RangeError;
 use serde::{Deserialize, Serialize};
-use thiserror::Error;
 
 /// Inputs (SI; the slope in degrees).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -79,27 +79,13 @@ pub struct CroasdaleResult {
     pub edge_deflection_m: f64,
 }
 
-/// A bad input: its name, its value and what is allowed.
-#[derive(Debug, Error, PartialEq)]
-#[error("croasdale: {key} = {value} is out of range; allowed: {allowed}")]
-pub struct CroasdaleError {
-    pub key: &'static str,
-    pub value: f64,
-    pub allowed: &'static str,
-}
+/// A bad input (see [`RangeError`]).
+pub type CroasdaleError = RangeError;
 
 impl CroasdaleInput {
     pub fn validate(&self) -> Result<(), CroasdaleError> {
         let check = |key, value: f64, ok: bool, allowed| {
-            if value.is_finite() && ok {
-                Ok(())
-            } else {
-                Err(CroasdaleError {
-                    key,
-                    value,
-                    allowed,
-                })
-            }
+            RangeError::check("croasdale", key, value, ok, allowed)
         };
         check(
             "thickness_m",

@@ -4,9 +4,49 @@
 //!   the formula the peridynamic loads of Table 5 are compared with.
 //! * [`croasdale`] — Croasdale (1980) 2-D breaking load of level ice on a slope, a check of
 //!   the model's bending failure of floating ice (not in the paper).
+//! * [`riska`] — Riska et al. (1997) level-ice resistance, the Finnish-Swedish Ice Class
+//!   Rules' formula: a second empirical reference for the ship (not in the paper).
 
 pub mod lindqvist;
 pub use lindqvist::*;
 
 pub mod croasdale;
 pub use croasdale::*;
+
+pub mod riska;
+pub use riska::*;
+
+use thiserror::Error;
+
+/// A bad input of [`croasdale`] or [`riska`]: the formula, the input's name, its value and
+/// what is allowed.
+#[derive(Debug, Error, PartialEq)]
+#[error("{formula}: {key} = {value} is out of range; allowed: {allowed}")]
+pub struct RangeError {
+    pub formula: &'static str,
+    pub key: &'static str,
+    pub value: f64,
+    pub allowed: &'static str,
+}
+
+impl RangeError {
+    /// `Ok` if `value` is finite and `ok`, else the error naming `key`.
+    pub(crate) fn check(
+        formula: &'static str,
+        key: &'static str,
+        value: f64,
+        ok: bool,
+        allowed: &'static str,
+    ) -> Result<(), RangeError> {
+        if value.is_finite() && ok {
+            Ok(())
+        } else {
+            Err(RangeError {
+                formula,
+                key,
+                value,
+                allowed,
+            })
+        }
+    }
+}
