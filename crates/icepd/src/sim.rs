@@ -443,6 +443,15 @@ pub struct RunSummary {
     /// The window [start, end] (s): from first contact (+ run.mean_window_start_s) to the end.
     pub mean_window_s: [f64; 2],
     pub mean_window: String,
+    /// Mean resistance once the whole waterline breadth is in the ice (N): over
+    /// `engaged_window_s`, continuous icebreaking as the empirical formulas assume. None when
+    /// the run ends before (fewer than 10 load samples in the window).
+    pub mean_resistance_engaged_n: Option<f64>,
+    /// Mean vertical load over `engaged_window_s` (N).
+    pub mean_vertical_engaged_n: Option<f64>,
+    /// [start, end] (s): from first contact plus the structure's waterline entrance length
+    /// over its speed (`bodies::Shape::waterline_entrance_m`) to the end of the run.
+    pub engaged_window_s: Option<[f64; 2]>,
     pub particles: usize,
     pub bonds: u64,
     pub broken_bonds: u64,
@@ -1177,6 +1186,7 @@ fn finish_summary(
         .map(|(_, v)| *v)
         .collect();
     let sample_dt = sim.dt * run.load_every as f64;
+    let engaged = engaged_window(sim, st.first_contact, &st.ts);
     RunSummary {
         title: sim.scenario.title.clone(),
         mean_resistance_n: analysis::window_mean(&st.ts, &res_series, w0, w1),
@@ -1188,6 +1198,10 @@ fn finish_summary(
         lindqvist_resistance_n: sim.lindqvist_resistance(),
         mean_window_s: [w0, w1],
         mean_window: "from the first structure-ice contact to the end of the run".into(),
+        mean_resistance_engaged_n: engaged
+            .map(|[a, b]| analysis::window_mean(&st.ts, &res_series, a, b)),
+        mean_vertical_engaged_n: engaged.map(|[a, b]| analysis::window_mean(&st.ts, &st.fz, a, b)),
+        engaged_window_s: engaged,
         particles: res.particles,
         bonds: res.bonds,
         broken_bonds: sim.ice.bonds_broken(),
@@ -1202,6 +1216,17 @@ fn finish_summary(
         contact_rebuilds: sim.ice_contact.rebuilds,
         timings: sim.timings,
     }
+}
+
+/// The window in which the structure's whole waterline breadth is in the ice: from first
+/// contact plus the waterline entrance length over the speed to the end of the run; None
+/// without contact, speed, or 10 load samples in it.
+fn engaged_window(sim: &Simulation, first_contact: Option<f64>, ts: &[f64]) -> Option<[f64; 2]> {
+    let speed = sim.structure.velocity.length();
+    let t0 = first_contact? + sim.structure.shape.waterline_entrance_m() / speed;
+    let t1 = sim.time;
+    let samples = ts.iter().filter(|t| **t >= t0 && **t <= t1).count();
+    (speed > 0.0 && t0.is_finite() && samples >= 10).then_some([t0, t1])
 }
 
 fn plot_loads(dir: &Path, ts: &[f64], fx: &[f64], fy: &[f64], fz: &[f64]) -> Result<(), SimError> {

@@ -131,6 +131,22 @@ fn cylinder_pushed_through_a_sheet_breaks_it_and_meets_resistance() {
     assert!(csv.lines().count() > 10);
     // A symmetric set-up: the lateral load is small against the longitudinal one.
     assert!(summary.mean_lateral_n.abs() < 0.2 * summary.mean_resistance_n);
+    // The whole waterline breadth is in the ice one radius of travel after first contact,
+    // 0.8 m / 2 m/s = 0.4 s; its mean is that of the CSV's resistance over the window.
+    let [e0, e1] = summary.engaged_window_s.expect("engaged window");
+    assert!((e0 - summary.mean_window_s[0] - 0.4).abs() < 1e-9, "{e0}");
+    assert_eq!(e1, summary.mean_window_s[1]);
+    let (mut sum, mut n) = (0.0, 0usize);
+    for line in csv.lines().skip(1) {
+        let cols: Vec<f64> = line.split(',').map(|c| c.parse().unwrap()).collect();
+        if cols[0] >= e0 && cols[0] <= e1 {
+            sum += -cols[1];
+            n += 1;
+        }
+    }
+    assert!(n >= 10, "{n} samples");
+    let engaged = summary.mean_resistance_engaged_n.unwrap();
+    assert!((engaged - sum / n as f64).abs() <= 1e-9 * engaged.abs(), "{engaged}");
 }
 
 #[test]

@@ -60,6 +60,23 @@ pub enum Shape {
 }
 
 impl Shape {
+    /// Distance from the foremost point of the waterline to where the waterline reaches its
+    /// full breadth (m): how far the structure travels after first touching a straight ice
+    /// edge until its whole waterline breadth is in the ice. The bow model's length (its
+    /// waterline reaches B at the aft cut); a cylinder's, a cone's or a sphere's radius at
+    /// the waterline (the body origin's plane).
+    pub fn waterline_entrance_m(&self) -> f64 {
+        match self {
+            Shape::ShipBow(s) => s.config().length_m,
+            Shape::VerticalCylinder(s) => s.config().radius_m,
+            Shape::Cone(s) => {
+                let c = s.config();
+                c.base_radius_m + (c.top_radius_m - c.base_radius_m) * c.waterline_z_m / c.height_m
+            }
+            Shape::Sphere(s) => s.radius_m(),
+        }
+    }
+
     fn geometry(&self) -> &dyn Geometry {
         match self {
             Shape::ShipBow(s) => s,
