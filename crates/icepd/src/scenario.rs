@@ -245,7 +245,7 @@ fn default_gap() -> f64 {
     0.1
 }
 
-/// The full ship, for Lindqvist's formula (Table 4 defaults).
+/// The full ship, for Lindqvist's and Riska's formulas (Table 4 defaults).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ShipConfig {
@@ -257,6 +257,17 @@ pub struct ShipConfig {
     pub flexural_strength_pa: f64,
     pub poisson: f64,
     pub friction: f64,
+    /// Bow length for Riska's formula (m); default the paper's 16 m bow model.
+    pub bow_length_m: f64,
+    /// Parallel midbody for Riska's formula (m); default `length_m / 2`.
+    pub parallel_length_m: Option<f64>,
+}
+
+impl ShipConfig {
+    /// The parallel midbody in effect (m).
+    pub fn parallel_length(&self) -> f64 {
+        self.parallel_length_m.unwrap_or(0.5 * self.length_m)
+    }
 }
 
 impl Default for ShipConfig {
@@ -270,6 +281,8 @@ impl Default for ShipConfig {
             flexural_strength_pa: 1.125e6,
             poisson: 0.33,
             friction: 0.15,
+            bow_length_m: 16.0,
+            parallel_length_m: None,
         }
     }
 }
@@ -717,8 +730,20 @@ impl Scenario {
             ("ship.breadth_m", s.breadth_m),
             ("ship.draught_m", s.draught_m),
             ("ship.flexural_strength_pa", s.flexural_strength_pa),
+            ("ship.bow_length_m", s.bow_length_m),
         ] {
             pos(k, v)?;
+        }
+        let par = s.parallel_length();
+        if !(par.is_finite() && par >= 0.0 && par + s.bow_length_m <= s.length_m) {
+            return Err(bad(
+                "ship.parallel_length_m",
+                par,
+                format!(
+                    "must be in [0, ship.length_m − ship.bow_length_m] = [0, {}]",
+                    s.length_m - s.bow_length_m
+                ),
+            ));
         }
         for (k, v, lo, hi) in [
             ("ship.stem_angle_deg", s.stem_angle_deg, 0.0, 90.0),

@@ -6,7 +6,7 @@ use crate::bodies::{Geometry, RigidBody, Shape};
 use crate::bonds::{PdBody, Real};
 use crate::checkpoint::{self, CheckpointError, Decoder, Encoder};
 use crate::contact::{self, IceContact, StructureContact, StructureParticles};
-use crate::empirical::{lindqvist, LindqvistInput};
+use crate::empirical::{lindqvist, riska, LindqvistInput, RiskaInput};
 use crate::forces;
 use crate::integrator::{self, Boundary, BoundaryGroups, MotionBound};
 use crate::lattice::Lattice;
@@ -427,6 +427,22 @@ pub fn lindqvist_resistance(s: &Scenario) -> f64 {
     lindqvist(&input).r_n
 }
 
+/// Riska's resistance for a scenario's ship (with its `bow_length_m` and
+/// `parallel_length_m`), ice thickness and speed.
+pub fn riska_resistance(s: &Scenario) -> f64 {
+    let input = RiskaInput {
+        length_m: s.ship.length_m,
+        breadth_m: s.ship.breadth_m,
+        draught_m: s.ship.draught_m,
+        bow_length_m: s.ship.bow_length_m,
+        parallel_length_m: s.ship.parallel_length(),
+        stem_angle_deg: s.ship.stem_angle_deg,
+        thickness_m: s.ice.thickness_m,
+        speed_ms: s.speed_m_per_s(),
+    };
+    riska(&input).r_n
+}
+
 /// Summary of a run (`summary.json`).
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct RunSummary {
@@ -440,6 +456,8 @@ pub struct RunSummary {
     /// Dominant period of the longitudinal load over the window (s).
     pub load_period_s: f64,
     pub lindqvist_resistance_n: f64,
+    /// Riska's resistance for the same ship, ice thickness and speed (N).
+    pub riska_resistance_n: f64,
     /// The window [start, end] (s): from first contact (+ run.mean_window_start_s) to the end.
     pub mean_window_s: [f64; 2],
     pub mean_window: String,
@@ -1196,6 +1214,7 @@ fn finish_summary(
         max_vertical_n: st.max_vert,
         load_period_s: analysis::dominant_period(&window, sample_dt),
         lindqvist_resistance_n: sim.lindqvist_resistance(),
+        riska_resistance_n: riska_resistance(&sim.scenario),
         mean_window_s: [w0, w1],
         mean_window: "from the first structure-ice contact to the end of the run".into(),
         mean_resistance_engaged_n: engaged

@@ -49,24 +49,26 @@ use std::sync::Mutex;
 use toml::{Table, Value};
 
 /// The per-case results a sweep tabulates (columns of `sweep.csv` after the varied keys).
-pub const RESULT_COLUMNS: [&str; 7] = [
+pub const RESULT_COLUMNS: [&str; 8] = [
     "mean_resistance_n",
     "max_resistance_n",
     "mean_vertical_n",
     "max_vertical_n",
     "load_period_s",
     "lindqvist_resistance_n",
+    "riska_resistance_n",
     "wall_s",
 ];
 
 /// Quantities that `[reference]` values and fits may refer to.
-pub const COMPARABLE: [&str; 6] = [
+pub const COMPARABLE: [&str; 7] = [
     "mean_resistance_n",
     "max_resistance_n",
     "mean_vertical_n",
     "max_vertical_n",
     "load_period_s",
     "lindqvist_resistance_n",
+    "riska_resistance_n",
 ];
 
 /// Scenario keys (prefixes) that Lindqvist's formula reads: varying one of them moves the
@@ -80,6 +82,18 @@ const LINDQVIST_INPUTS: [&str; 7] = [
     "water",
     "ship",
 ];
+
+/// Scenario keys (prefixes) that Riska's formula reads (no ice properties but the
+/// thickness): varying one of them draws its curve.
+const RISKA_INPUTS: [&str; 4] = [
+    "ice.thickness_m",
+    "structure.speed_kn",
+    "structure.speed_m_per_s",
+    "ship",
+];
+
+/// An empirical resistance of a case's scenario (N), drawn between the cases.
+type EmpiricalFormula = fn(&Scenario) -> f64;
 
 /// Guard against a product of axes that no machine could run.
 const MAX_CASES: usize = 10_000;
@@ -350,6 +364,8 @@ pub struct Sweep {
     /// there is no such plot).
     pub plot_x: Option<String>,
     pub lindqvist: bool,
+    /// Riska's curve in the mean-load plot: the sweep varies one of its inputs.
+    pub riska: bool,
     pub reference_label: String,
     /// Quantities with reference values, in the order first seen.
     pub reference_quantities: Vec<String>,
@@ -566,7 +582,13 @@ impl Sweep {
                     .any(|p| k == p || k.starts_with(&format!("{p}.")))
             }),
         };
+        let riska = varied.iter().any(|k| {
+            RISKA_INPUTS
+                .iter()
+                .any(|p| k == p || k.starts_with(&format!("{p}.")))
+        });
         Ok(Sweep {
+            riska,
             title,
             file: path.to_path_buf(),
             text: text.to_string(),
@@ -1102,7 +1124,7 @@ pub enum Event<'a> {
 pub struct CaseResult {
     pub case: String,
     /// Values of [`RESULT_COLUMNS`], in order (NaN where the run recorded none).
-    pub values: [f64; 7],
+    pub values: [f64; RESULT_COLUMNS.len()],
     pub dx_m: f64,
     pub particles: f64,
     pub steps: f64,
@@ -1418,6 +1440,9 @@ fn read_result(dir: &Path, case: &Case) -> Result<CaseResult, SweepError> {
             f(s.max_vertical_n),
             f(s.load_period_s),
             f(s.lindqvist_resistance_n),
+            // From the case's scenario, so that summaries written before it was recorded
+            // still tabulate it.
+            sim::riska_resistance(&case.scenario),
             f(s.wall_s),
         ],
         dx_m: case.scenario.dx(),
@@ -1567,6 +1592,7 @@ fn quantity_title(q: &str) -> &'static str {
         "max_vertical_n" => "max vertical (N)",
         "load_period_s" => "load period (s)",
         "lindqvist_resistance_n" => "Lindqvist (N)",
+        "riska_resistance_n" => "Riska (N)",
         "wall_s" => "wall (s)",
         _ => "",
     }
@@ -1610,12 +1636,14 @@ pub fn md_text(
         ));
     }
     s.push_str(
-        "\nResistance: the longitudinal ice load on the structure (−Fx); means over the icebreaking window (first contact to the end of the run); Lindqvist without the submersion term. Relative differences are (icepd − other)/other.\n\n",
+        "\nResistance: the longitudinal ice load on the structure (−Fx); means over the icebreaking window (first contact to the end of the run); Lindqvist without the submersion term; Riska (Finnish-Swedish Ice Class Rules) with `ship.bow_length_m` and `ship.parallel_length_m`. Relative differences are (icepd − other)/other.\n\n",
     );
     let mut head: Vec<String> = sweep.varied.iter().map(|k| format!("`{k}`")).collect();
     head.push("mean resistance (N)".into());
     head.push("Lindqvist (N)".into());
     head.push("vs Lindqvist".into());
+    head.push("Riska (N)".into());
+    head.push("vs Riska".into());
     for q in &sweep.reference_quantities {
         let title = quantity_title(q);
         head.push(format!("{}: {title}", sweep.reference_label));
@@ -1645,6 +1673,9 @@ pub fn md_text(
         row.push(md_num(mean));
         row.push(md_num(lq));
         row.push(rel(mean, lq));
+        let rk = r.get("riska_resistance_n");
+        row.push(md_num(rk));
+        row.push(rel(mean, rk));
         for q in &sweep.reference_quantities {
             let refv = c
                 .reference
@@ -1849,8 +1880,25 @@ fn mean_load_plot(
             .collect(),
     )
     .with_style(SeriesStyle::LineAndMarkers)];
-    if sweep.lindqvist {
-        // A smooth curve when only this key varies: Lindqvist at in-between values of it.
+    let formulas: [(bool, &str, &str, EmpiricalFormula); 2] = [
+        (
+            sweep.lindqvist,
+            "Lindqvist (no submersion)",
+            "lindqvist_resistance_n",
+            sim::lindqvist_resistance,
+        ),
+        (
+            sweep.riska,
+            "Riska",
+            "riska_resistance_n",
+            sim::riska_resistance,
+        ),
+    ];
+    for (drawn, label, quantity, formula) in formulas {
+        if !drawn {
+            continue;
+        }
+        // A smooth curve when only this key varies: the formula at in-between values of it.
         let curve: Option<Vec<f64>> = if sweep.varied.len() == 1 && hi > lo {
             let c0 = pts[0].0;
             fine.iter()
@@ -1859,28 +1907,21 @@ fn mean_load_plot(
                     set_path(&mut t, key, Value::Float(*x)).ok()?;
                     let s: Scenario = Value::Table(t).try_into().ok()?;
                     s.validate().ok()?;
-                    Some(sim::lindqvist_resistance(&s) / 1e6)
+                    Some(formula(&s) / 1e6)
                 })
                 .collect()
         } else {
             None
         };
-        let lq = match curve {
-            Some(ys) => Series::new(
-                "Lindqvist (no submersion)",
-                fine.iter().map(|x| sx(*x)).collect(),
-                ys,
-            ),
+        series.push(match curve {
+            Some(ys) => Series::new(label, fine.iter().map(|x| sx(*x)).collect(), ys),
             None => Series::new(
-                "Lindqvist (no submersion)",
+                label,
                 xs.iter().map(|x| sx(*x)).collect(),
-                pts.iter()
-                    .map(|p| p.2.get("lindqvist_resistance_n") / 1e6)
-                    .collect(),
+                pts.iter().map(|p| p.2.get(quantity) / 1e6).collect(),
             )
             .with_style(SeriesStyle::LineAndMarkers),
-        };
-        series.push(lq);
+        });
     }
     // Reference values as markers: the mean load, and Lindqvist's where it is drawn.
     for (q, what) in [

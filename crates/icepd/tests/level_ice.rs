@@ -146,7 +146,10 @@ fn cylinder_pushed_through_a_sheet_breaks_it_and_meets_resistance() {
     }
     assert!(n >= 10, "{n} samples");
     let engaged = summary.mean_resistance_engaged_n.unwrap();
-    assert!((engaged - sum / n as f64).abs() <= 1e-9 * engaged.abs(), "{engaged}");
+    assert!(
+        (engaged - sum / n as f64).abs() <= 1e-9 * engaged.abs(),
+        "{engaged}"
+    );
 }
 
 #[test]
@@ -163,6 +166,13 @@ fn scenario_errors_name_the_key_and_range() {
     let bad = cylinder_scenario(0.0, 1.0, 0.0);
     let e = Scenario::from_toml(&bad).unwrap_err().to_string();
     assert!(e.contains("speed"), "{e}");
+    // Riska's midbody and bow must fit in the ship (101.1 m − 16 m).
+    let bad = cylinder_scenario(2.0, 1.0, 0.0) + "[ship]\nparallel_length_m = 90.0\n";
+    let e = Scenario::from_toml(&bad).unwrap_err().to_string();
+    assert!(
+        e.contains("ship.parallel_length_m") && e.contains("90") && e.contains("85.1"),
+        "{e}"
+    );
 }
 
 fn tempdir() -> std::path::PathBuf {

@@ -383,6 +383,7 @@ fn tables_and_fits_hold_the_case_results() {
             "max_vertical_n",
             "load_period_s",
             "lindqvist_resistance_n",
+            "riska_resistance_n",
             "wall_s",
             "reference_mean_resistance_n",
             "dx_m",
@@ -408,6 +409,7 @@ fn tables_and_fits_hold_the_case_results() {
             "mean_resistance_n",
             "max_resistance_n",
             "lindqvist_resistance_n",
+            "riska_resistance_n",
             "wall_s",
         ] {
             let v: f64 = row[col(&rows, q)].parse().unwrap();
