@@ -413,9 +413,12 @@ pub fn run(a: &RunArgs) -> Result<()> {
         }
     };
     println!(
-        "mean resistance {:.0} N (Lindqvist {:.0} N), max {:.0} N, mean vertical {:.0} N, load period {:.2} s; {} steps of {:.3e} s in {:.1} s ({:.2} ms/step), peak memory {:.0} MB",
+        "mean resistance {:.0} N{}, max {:.0} N, mean vertical {:.0} N, load period {:.2} s; {} steps of {:.3e} s in {:.1} s ({:.2} ms/step), peak memory {:.0} MB",
         summary.mean_resistance_n,
-        summary.lindqvist_resistance_n,
+        match (summary.lindqvist_resistance_n, summary.riska_resistance_n) {
+            (Some(l), Some(r)) => format!(" (Lindqvist {l:.0} N, Riska {r:.0} N)"),
+            _ => String::new(),
+        },
         summary.max_resistance_n,
         summary.mean_vertical_n,
         summary.load_period_s,

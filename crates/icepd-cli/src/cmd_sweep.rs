@@ -184,7 +184,7 @@ fn check(sw: &Sweep, out: &Path, a: &SweepArgs) -> Result<()> {
         }
         let done = Sweep::case_dir(out, c).join("summary.json").exists();
         println!(
-            "  {:<40} dx {:.4} m, {} particles, {} steps of {:.3e} s, s0t {:.6}, s0c {:.6}, Lindqvist {:.0} N{}",
+            "  {:<40} dx {:.4} m, {} particles, {} steps of {:.3e} s, s0t {:.6}, s0c {:.6}, Lindqvist {}{}",
             c.name,
             r.dx_m,
             r.particles,
@@ -192,7 +192,8 @@ fn check(sw: &Sweep, out: &Path, a: &SweepArgs) -> Result<()> {
             r.dt_s,
             c.scenario.ice.s0_tension(),
             c.scenario.ice.s0_compression(),
-            sim.lindqvist_resistance(),
+            sim.lindqvist_resistance()
+                .map_or("— (not a ship)".into(), |l| format!("{l:.0} N")),
             if done { "  [has results]" } else { "" }
         );
     }

@@ -257,8 +257,9 @@ pub struct ShipConfig {
     pub flexural_strength_pa: f64,
     pub poisson: f64,
     pub friction: f64,
-    /// Bow length for Riska's formula (m); default the paper's 16 m bow model.
-    pub bow_length_m: f64,
+    /// Bow length for Riska's formula (m); default the ship-bow structure's length (the
+    /// paper's bow model: 16 m).
+    pub bow_length_m: Option<f64>,
     /// Parallel midbody for Riska's formula (m); default `length_m / 2`.
     pub parallel_length_m: Option<f64>,
 }
@@ -267,6 +268,15 @@ impl ShipConfig {
     /// The parallel midbody in effect (m).
     pub fn parallel_length(&self) -> f64 {
         self.parallel_length_m.unwrap_or(0.5 * self.length_m)
+    }
+
+    /// The bow length in effect (m): as given, else the ship-bow structure's length, else
+    /// the paper's 16 m.
+    pub fn bow_length(&self, structure: &StructureConfig) -> f64 {
+        self.bow_length_m.unwrap_or(match &structure.shape {
+            ShapeConfig::ShipBow(b) => b.length_m,
+            _ => 16.0,
+        })
     }
 }
 
@@ -281,7 +291,7 @@ impl Default for ShipConfig {
             flexural_strength_pa: 1.125e6,
             poisson: 0.33,
             friction: 0.15,
-            bow_length_m: 16.0,
+            bow_length_m: None,
             parallel_length_m: None,
         }
     }
@@ -730,18 +740,19 @@ impl Scenario {
             ("ship.breadth_m", s.breadth_m),
             ("ship.draught_m", s.draught_m),
             ("ship.flexural_strength_pa", s.flexural_strength_pa),
-            ("ship.bow_length_m", s.bow_length_m),
+            ("ship.bow_length_m", s.bow_length(&self.structure)),
         ] {
             pos(k, v)?;
         }
+        let bow = s.bow_length(&self.structure);
         let par = s.parallel_length();
-        if !(par.is_finite() && par >= 0.0 && par + s.bow_length_m <= s.length_m) {
+        if !(par.is_finite() && par >= 0.0 && par + bow <= s.length_m) {
             return Err(bad(
                 "ship.parallel_length_m",
                 par,
                 format!(
                     "must be in [0, ship.length_m − ship.bow_length_m] = [0, {}]",
-                    s.length_m - s.bow_length_m
+                    s.length_m - bow
                 ),
             ));
         }

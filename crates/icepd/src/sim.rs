@@ -367,9 +367,10 @@ impl Simulation {
         (t_start + structure, t_end)
     }
 
-    /// Lindqvist's resistance for this scenario's ship, ice and speed (no submersion term).
-    pub fn lindqvist_resistance(&self) -> f64 {
-        lindqvist_resistance(&self.scenario)
+    /// Lindqvist's resistance for this scenario's ship, ice and speed (no submersion term);
+    /// None unless the structure is a ship bow.
+    pub fn lindqvist_resistance(&self) -> Option<f64> {
+        is_ship(&self.scenario).then(|| lindqvist_resistance(&self.scenario))
     }
 }
 
@@ -403,6 +404,12 @@ pub fn memory_estimate(s: &Scenario) -> u64 {
         .saturating_add(PROGRAM)
 }
 
+/// Whether the structure is a ship bow: the ship formulas (Lindqvist, Riska) and the `[ship]`
+/// table apply only then.
+pub fn is_ship(s: &Scenario) -> bool {
+    matches!(s.structure.shape, crate::bodies::ShapeConfig::ShipBow(_))
+}
+
 /// Lindqvist's resistance for a scenario's ship, ice and speed (no submersion term), without
 /// building the lattice (sweeps draw the empirical curve between their cases).
 pub fn lindqvist_resistance(s: &Scenario) -> f64 {
@@ -427,14 +434,14 @@ pub fn lindqvist_resistance(s: &Scenario) -> f64 {
     lindqvist(&input).r_n
 }
 
-/// Riska's resistance for a scenario's ship (with its `bow_length_m` and
-/// `parallel_length_m`), ice thickness and speed.
+/// Riska's resistance for a scenario's ship (with its `bow_length_m`, default the bow
+/// structure's length, and `parallel_length_m`), ice thickness and speed.
 pub fn riska_resistance(s: &Scenario) -> f64 {
     let input = RiskaInput {
         length_m: s.ship.length_m,
         breadth_m: s.ship.breadth_m,
         draught_m: s.ship.draught_m,
-        bow_length_m: s.ship.bow_length_m,
+        bow_length_m: s.ship.bow_length(&s.structure),
         parallel_length_m: s.ship.parallel_length(),
         stem_angle_deg: s.ship.stem_angle_deg,
         thickness_m: s.ice.thickness_m,
@@ -455,9 +462,12 @@ pub struct RunSummary {
     pub max_vertical_n: f64,
     /// Dominant period of the longitudinal load over the window (s).
     pub load_period_s: f64,
-    pub lindqvist_resistance_n: f64,
-    /// Riska's resistance for the same ship, ice thickness and speed (N).
-    pub riska_resistance_n: f64,
+    /// Lindqvist's resistance for the `[ship]`, the ice and the speed (N); null unless the
+    /// structure is a ship bow.
+    pub lindqvist_resistance_n: Option<f64>,
+    /// Riska's resistance for the same ship, ice thickness and speed (N); null unless the
+    /// structure is a ship bow.
+    pub riska_resistance_n: Option<f64>,
     /// The window [start, end] (s): from first contact (+ run.mean_window_start_s) to the end.
     pub mean_window_s: [f64; 2],
     pub mean_window: String,
@@ -1214,7 +1224,7 @@ fn finish_summary(
         max_vertical_n: st.max_vert,
         load_period_s: analysis::dominant_period(&window, sample_dt),
         lindqvist_resistance_n: sim.lindqvist_resistance(),
-        riska_resistance_n: riska_resistance(&sim.scenario),
+        riska_resistance_n: is_ship(&sim.scenario).then(|| riska_resistance(&sim.scenario)),
         mean_window_s: [w0, w1],
         mean_window: "from the first structure-ice contact to the end of the run".into(),
         mean_resistance_engaged_n: engaged

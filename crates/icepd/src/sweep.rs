@@ -573,20 +573,26 @@ impl Sweep {
                 .map(|f| f.x.clone())
                 .or_else(|| varied.iter().find(|k| numeric(k)).cloned()),
         };
+        // The ship formulas apply to ship bows only.
+        let ships = cases.iter().all(|c| sim::is_ship(&c.scenario));
         let lindqvist = match doc.get("lindqvist") {
             Some(Value::Boolean(b)) => *b,
             Some(v) => return Err(input(format!("lindqvist = {v}: must be true or false"))),
-            None => varied.iter().any(|k| {
-                LINDQVIST_INPUTS
+            None => {
+                ships
+                    && varied.iter().any(|k| {
+                        LINDQVIST_INPUTS
+                            .iter()
+                            .any(|p| k == p || k.starts_with(&format!("{p}.")))
+                    })
+            }
+        };
+        let riska = ships
+            && varied.iter().any(|k| {
+                RISKA_INPUTS
                     .iter()
                     .any(|p| k == p || k.starts_with(&format!("{p}.")))
-            }),
-        };
-        let riska = varied.iter().any(|k| {
-            RISKA_INPUTS
-                .iter()
-                .any(|p| k == p || k.starts_with(&format!("{p}.")))
-        });
+            });
         Ok(Sweep {
             riska,
             title,
@@ -1442,7 +1448,11 @@ fn read_result(dir: &Path, case: &Case) -> Result<CaseResult, SweepError> {
             f(s.lindqvist_resistance_n),
             // From the case's scenario, so that summaries written before it was recorded
             // still tabulate it.
-            sim::riska_resistance(&case.scenario),
+            if sim::is_ship(&case.scenario) {
+                sim::riska_resistance(&case.scenario)
+            } else {
+                f64::NAN
+            },
             f(s.wall_s),
         ],
         dx_m: case.scenario.dx(),

@@ -185,3 +185,37 @@ fn tempdir() -> std::path::PathBuf {
     std::fs::create_dir_all(&d).unwrap();
     d
 }
+
+#[test]
+fn ship_formulas_apply_to_bows_only_with_the_bow_length() {
+    use icepd::empirical::{riska, RiskaInput, KNOT_MS};
+    let demo = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/demo.toml"
+    ))
+    .unwrap();
+    let s = Scenario::from_toml(&demo).unwrap();
+    assert!(icepd::sim::is_ship(&s));
+    // The demo's [ship] (50 × 10 m, draught 2.5 m, stem 20°) with its 8 m bow model as
+    // Riska's bow length and half the ship as its midbody, in 0.75 m ice at 3 kn.
+    let by_hand = riska(&RiskaInput {
+        length_m: 50.0,
+        breadth_m: 10.0,
+        draught_m: 2.5,
+        bow_length_m: 8.0,
+        parallel_length_m: 25.0,
+        stem_angle_deg: 20.0,
+        thickness_m: 0.75,
+        speed_ms: 3.0 * KNOT_MS,
+    });
+    assert!((icepd::sim::riska_resistance(&s) - by_hand.r_n).abs() < 1e-6);
+    // Given explicitly, the midbody adds f1 B h / (2T/B + 1) per metre: 0.23 kN/m³ · 10 m ·
+    // 0.75 m / 1.5 = 1.15 kN/m.
+    let longer = demo.replace("[ship]\n", "[ship]\nparallel_length_m = 35.0\n");
+    let longer = Scenario::from_toml(&longer).unwrap();
+    let per_metre = (icepd::sim::riska_resistance(&longer) - by_hand.r_n) / 10.0;
+    assert!((per_metre - 1150.0).abs() < 1e-6, "{per_metre}");
+    // A cylinder is not a ship.
+    let cyl = Scenario::from_toml(&cylinder_scenario(2.0, 1.0, 0.05)).unwrap();
+    assert!(!icepd::sim::is_ship(&cyl));
+}

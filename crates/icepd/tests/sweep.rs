@@ -405,15 +405,15 @@ fn tables_and_fits_hold_the_case_results() {
         .unwrap();
         assert_eq!(row[0].parse::<f64>().unwrap(), h);
         // Every result column is the case's summary.json value, exactly.
-        for q in [
-            "mean_resistance_n",
-            "max_resistance_n",
-            "lindqvist_resistance_n",
-            "riska_resistance_n",
-            "wall_s",
-        ] {
+        for q in ["mean_resistance_n", "max_resistance_n", "wall_s"] {
             let v: f64 = row[col(&rows, q)].parse().unwrap();
             assert_eq!(v, summary[q].as_f64().unwrap(), "{q}");
+        }
+        // A cylinder is not a ship: no Lindqvist or Riska value, in the summary or the table.
+        for q in ["lindqvist_resistance_n", "riska_resistance_n"] {
+            assert!(summary[q].is_null(), "{q}: {}", summary[q]);
+            let cell = &row[col(&rows, q)];
+            assert!(cell.parse::<f64>().map_or(true, f64::is_nan), "{q}: {cell}");
         }
         assert_eq!(
             row[col(&rows, "reference_mean_resistance_n")]
@@ -446,16 +446,20 @@ fn tables_and_fits_hold_the_case_results() {
     // The Markdown table: a row per case with the relative differences.
     let md = std::fs::read_to_string(out.join("sweep.md")).unwrap();
     let mean0: f64 = rows[1][col(&rows, "mean_resistance_n")].parse().unwrap();
-    let lq0: f64 = rows[1][col(&rows, "lindqvist_resistance_n")]
-        .parse()
-        .unwrap();
     let line = md
         .lines()
         .find(|l| l.starts_with("| 0.6 |"))
         .unwrap_or_else(|| panic!("no row for 0.6 in\n{md}"));
-    assert!(line.contains(&format!("| {:.0} |", mean0)), "{line}");
+    // Mean, then Lindqvist and Riska with their differences (none for a cylinder), then the
+    // made-up reference 1.0e5 N and the difference to it.
+    let reference = 1.0e5;
     assert!(
-        line.contains(&format!("| {:+.1} % |", 100.0 * (mean0 - lq0) / lq0)),
+        line.contains(&format!(
+            "| {:.0} | — | — | — | — | {:.0} | {:+.1} % |",
+            mean0,
+            reference,
+            100.0 * (mean0 - reference) / reference
+        )),
         "{line}"
     );
     assert!(
