@@ -9,6 +9,7 @@ use std::time::Instant;
 
 pub mod cmd_bench;
 pub mod cmd_croasdale;
+pub mod cmd_iso19906;
 pub mod cmd_lindqvist;
 pub mod cmd_period;
 pub mod cmd_riska;
@@ -50,6 +51,8 @@ pub enum Command {
     Croasdale(cmd_croasdale::CroasdaleArgs),
     /// Riska's level-ice resistance (Finnish-Swedish Ice Class Rules), a second empirical reference.
     Riska(cmd_riska::RiskaArgs),
+    /// ISO 19906 global ice crushing load on a vertical structure (for the cylinder cases).
+    Iso19906(cmd_iso19906::Iso19906Args),
     /// Parameter study: a base scenario run over varied values (paper Sections 5.2–5.4).
     Sweep(cmd_sweep::SweepArgs),
     /// Benchmarks against closed forms: static deflection of a floating strip and plate.
@@ -241,6 +244,7 @@ fn run_in_pool(cli: Cli) -> Result<()> {
         Command::Lindqvist(a) => cmd_lindqvist::run(&a),
         Command::Croasdale(a) => cmd_croasdale::run(&a),
         Command::Riska(a) => cmd_riska::run(&a),
+        Command::Iso19906(a) => cmd_iso19906::run(&a),
         Command::Bench(a) => cmd_bench::run(&a),
         Command::Sweep(a) => cmd_sweep::run(&a),
         Command::Verify(a) => cmd_verify::run(&a),

@@ -642,6 +642,20 @@ fn riska_json_speed_units_and_a_bad_midbody() {
 }
 
 #[test]
+fn iso19906_json_and_a_bad_coefficient() {
+    let d = scratch("iso19906");
+    let (code, out, err) = icepd(&["iso19906", "--json"], &d);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).expect("JSON");
+    // 2.8 MPa · 0.5^−0.4 · 4^−0.16 · 0.5 m · 2 m (hand calculation in `empirical::iso19906`).
+    let f = v["load_n"].as_f64().unwrap();
+    assert!((f - 2.9597e6).abs() < 200.0, "F = {f}");
+    let (code, _, err) = icepd(&["iso19906", "--cr", "-1"], &d);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--cr -1") && err.contains("> 0"), "{err}");
+}
+
+#[test]
 fn run_and_check_take_settings_and_name_a_bad_key() {
     let d = scratch("set");
     let (code, out, err) = icepd(&["check", "--set", "ice.layers=2", "--json"], &d);

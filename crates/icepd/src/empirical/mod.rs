@@ -6,6 +6,8 @@
 //!   the model's bending failure of floating ice (not in the paper).
 //! * [`riska`] — Riska et al. (1997) level-ice resistance, the Finnish-Swedish Ice Class
 //!   Rules' formula: a second empirical reference for the ship (not in the paper).
+//! * [`iso19906`] — ISO 19906 global ice crushing load on a vertical structure (not in the
+//!   paper), for the cylinder scenarios.
 
 pub mod lindqvist;
 pub use lindqvist::*;
@@ -16,9 +18,12 @@ pub use croasdale::*;
 pub mod riska;
 pub use riska::*;
 
+pub mod iso19906;
+pub use iso19906::*;
+
 use thiserror::Error;
 
-/// A bad input of [`croasdale`] or [`riska`]: the formula, the input's name, its value and
+/// A bad input of [`croasdale`], [`riska`] or [`iso19906`]: the formula, the input's name, its value and
 /// what is allowed.
 #[derive(Debug, Error, PartialEq)]
 #[error("{formula}: {key} = {value} is out of range; allowed: {allowed}")]
