@@ -26,9 +26,9 @@ pub struct RiskaArgs {
     /// Bow length L_bow (m)
     #[arg(long, value_name = "M", allow_negative_numbers = true, default_value_t = defaults().bow_length_m)]
     pub bow_length: f64,
-    /// Parallel midbody length L_par (m)
-    #[arg(long, value_name = "M", allow_negative_numbers = true, default_value_t = defaults().parallel_length_m)]
-    pub parallel_length: f64,
+    /// Parallel midbody length L_par (m) [default: half the ship length]
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    pub parallel_length: Option<f64>,
     /// Stem angle at the centreline, to the horizontal (degrees)
     #[arg(long, value_name = "DEG", allow_negative_numbers = true, default_value_t = defaults().stem_angle_deg)]
     pub stem_angle_deg: f64,
@@ -49,7 +49,7 @@ pub fn run(a: &RiskaArgs) -> Result<()> {
         breadth_m: a.breadth,
         draught_m: a.draught,
         bow_length_m: a.bow_length,
-        parallel_length_m: a.parallel_length,
+        parallel_length_m: a.parallel_length.unwrap_or(0.5 * a.length),
         stem_angle_deg: a.stem_angle_deg,
         thickness_m: a.thickness,
         speed_ms,

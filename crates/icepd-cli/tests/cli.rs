@@ -632,6 +632,24 @@ fn riska_json_speed_units_and_a_bad_midbody() {
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(out.trim()).expect("JSON");
     assert!((v["r_n"].as_f64().unwrap() - r).abs() < 1e-6);
+    // The midbody defaults to half the ship length given.
+    let r_of = |args: &[&str]| {
+        let (code, out, err) = icepd(args, &d);
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value = serde_json::from_str(out.trim()).expect("JSON");
+        v["r_n"].as_f64().unwrap()
+    };
+    assert_eq!(
+        r_of(&["riska", "--json", "--length", "150"]),
+        r_of(&[
+            "riska",
+            "--json",
+            "--length",
+            "150",
+            "--parallel-length",
+            "75"
+        ])
+    );
     // A midbody longer than the ship leaves no room for the bow.
     let (code, _, err) = icepd(&["riska", "--parallel-length", "90"], &d);
     assert_eq!(code, 2, "{err}");
