@@ -260,14 +260,18 @@ pub struct ShipConfig {
     /// Bow length for Riska's formula (m); default the ship-bow structure's length (the
     /// paper's bow model: 16 m).
     pub bow_length_m: Option<f64>,
-    /// Parallel midbody for Riska's formula (m); default `length_m / 2`.
+    /// Parallel midbody for Riska's formula (m); default `length_m / 2` (at most what the
+    /// bow leaves of the length).
     pub parallel_length_m: Option<f64>,
 }
 
 impl ShipConfig {
-    /// The parallel midbody in effect (m).
-    pub fn parallel_length(&self) -> f64 {
-        self.parallel_length_m.unwrap_or(0.5 * self.length_m)
+    /// The parallel midbody in effect (m): as given, else half the length, at most what the
+    /// bow leaves of it.
+    pub fn parallel_length(&self, structure: &StructureConfig) -> f64 {
+        self.parallel_length_m.unwrap_or_else(|| {
+            (0.5 * self.length_m).min((self.length_m - self.bow_length(structure)).max(0.0))
+        })
     }
 
     /// The bow length in effect (m): as given, else the ship-bow structure's length, else
@@ -745,8 +749,10 @@ impl Scenario {
             pos(k, v)?;
         }
         let bow = s.bow_length(&self.structure);
-        let par = s.parallel_length();
-        if !(par.is_finite() && par >= 0.0 && par + bow <= s.length_m) {
+        if let Some(par) = s
+            .parallel_length_m
+            .filter(|p| !(p.is_finite() && *p >= 0.0 && p + bow <= s.length_m))
+        {
             return Err(bad(
                 "ship.parallel_length_m",
                 par,

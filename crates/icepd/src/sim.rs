@@ -442,7 +442,7 @@ pub fn riska_resistance(s: &Scenario) -> f64 {
         breadth_m: s.ship.breadth_m,
         draught_m: s.ship.draught_m,
         bow_length_m: s.ship.bow_length(&s.structure),
-        parallel_length_m: s.ship.parallel_length(),
+        parallel_length_m: s.ship.parallel_length(&s.structure),
         stem_angle_deg: s.ship.stem_angle_deg,
         thickness_m: s.ice.thickness_m,
         speed_ms: s.speed_m_per_s(),

@@ -215,6 +215,10 @@ fn ship_formulas_apply_to_bows_only_with_the_bow_length() {
     let longer = Scenario::from_toml(&longer).unwrap();
     let per_metre = (icepd::sim::riska_resistance(&longer) - by_hand.r_n) / 10.0;
     assert!((per_metre - 1150.0).abs() < 1e-6, "{per_metre}");
+    // A ship hardly longer than its bow model: the default midbody is what the bow leaves
+    // (12 m − 8 m = 4 m, not L/2 = 6 m), and the scenario stays valid.
+    let short = Scenario::from_toml(&demo.replace("length_m = 50.0", "length_m = 12.0")).unwrap();
+    assert_eq!(short.ship.parallel_length(&short.structure), 4.0);
     // A cylinder is not a ship.
     let cyl = Scenario::from_toml(&cylinder_scenario(2.0, 1.0, 0.05)).unwrap();
     assert!(!icepd::sim::is_ship(&cyl));
