@@ -99,6 +99,25 @@ pub fn contact_stiffness(c: f64, dx: f64, p: &ContactParams) -> f64 {
     CONTACT_PARTNERS_FOR_DT * c_sh * dx * dx * dx / (2.0 * r_sh)
 }
 
+/// Range of the ice–ice contact (m): Eq. 10's R = 2 r_sh, but never beyond dx (1 − s0c), the
+/// distance at which a lattice nearest-neighbour bond fails in compression. With R = dx (the
+/// paper's r_sh = dx/2) a nearest-neighbour pair whose bond broke at s = −s0c would be handed
+/// to a contact already compressed by s0c·dx, 5× stiffer than the bond (c_sh/R against
+/// c/|ξ|): its force jumps fivefold at failure and the pair is pushed apart with energy no
+/// one paid for (25× with c_sh = 25c, which blew a sheet apart: `tests/regression_contact_jump.rs`).
+/// From dx (1 − s0c) down the contact starts at zero force where the bond stopped, so failure
+/// only releases energy. LAMMPS' `pair peri/pmb` does the same with its 0.9 |ξ|. A longer
+/// range would also make broken bonds at rest in the lattice repel each other. With s0c ≥ 1
+/// no bond can fail in compression (s ≥ −1), and R stays 2 r_sh.
+pub fn ice_ice_range(params: &ContactParams, dx: f64, s0_compression: f64) -> f64 {
+    let range = 2.0 * params.radius_factor * dx;
+    if s0_compression < 1.0 {
+        range.min(dx * (1.0 - s0_compression))
+    } else {
+        range
+    }
+}
+
 /// A uniform grid of cells over a set of points, stored as CSR (cell → point indices), points
 /// sorted by cell with ties in index order so iteration is deterministic.
 #[derive(Clone, Debug, Default)]
@@ -971,7 +990,7 @@ impl IceContact {
     ) {
         let n = body.len();
         let dx = body.lattice.dx;
-        let range = 2.0 * params.radius_factor * dx;
+        let range = ice_ice_range(params, dx, body.pmb.s0_compression);
         let skin = params.skin_factor * dx;
         let half2 = (0.5 * skin * 0.5 * skin) as Real;
         let first = self.rebuilds == 0;

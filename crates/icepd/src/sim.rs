@@ -208,7 +208,7 @@ impl Simulation {
             // Broken nearest-neighbour bonds' contact in the bond kernel (where it is AVX-512).
             ice.set_kernel_contact(Some(crate::bonds::KernelContact {
                 k_sh: s.contact.stiffness_factor * ice.micro_modulus * ice.lattice.volume(),
-                range: 2.0 * s.contact.radius_factor * dx,
+                range: contact::ice_ice_range(&s.contact, dx, ice.pmb.s0_compression),
             }));
         }
         let stiff = contact::contact_stiffness(ice.micro_modulus, dx, &s.contact);

@@ -24,7 +24,7 @@ impl Lcg {
 
 fn brute_force(body: &PdBody, pos: &[Vec<Real>; 3], p: &ContactParams) -> (Vec<[f64; 3]>, usize) {
     let n = body.len();
-    let range = 2.0 * p.radius_factor * DX;
+    let range = icepd::contact::ice_ice_range(p, DX, body.pmb.s0_compression);
     let c_sh = p.stiffness_factor * body.micro_modulus;
     let vol = DX * DX * DX;
     let mut f = vec![[0.0f64; 3]; n];
@@ -295,7 +295,7 @@ fn kernel_contact_of_broken_neighbours_matches_the_contact_list() {
         body.pmb.s0_tension = 1.0;
         body.pmb.s0_compression = 1.0;
         body.set_kernel(Kernel::Avx512);
-        let range = 2.0 * params.radius_factor * DX;
+        let range = icepd::contact::ice_ice_range(&params, DX, body.pmb.s0_compression);
         let k_sh = params.stiffness_factor * body.micro_modulus * DX * DX * DX;
         let on = body.set_kernel_contact(in_kernel.then_some(KernelContact { k_sh, range }));
         assert_eq!(on, in_kernel);
