@@ -104,3 +104,63 @@ fn the_ice_ice_range_is_eq10s_unless_that_reaches_past_compressive_failure() {
     assert_eq!(ice_ice_range(&p, 0.1, f64::INFINITY), 0.1);
     assert_eq!(ice_ice_range(&p, 0.1, 1.0), 0.1);
 }
+
+/// A cylinder pushed into a sheet with c_sh = 25c: the ice's kinetic and elastic energy can
+/// only come from the structure's work (gravity, buoyancy and contact store energy, fracture
+/// and the hull's rebound limit take it away). Before the fix each bond that failed in
+/// compression added 24× its stored energy, and the ice gained energy no one did work for.
+#[test]
+fn ice_gains_no_more_energy_than_the_structure_does_work() {
+    use icepd::scenario::Scenario;
+    use icepd::sim::Simulation;
+    let toml = r#"
+title = "cylinder, stiff contact"
+[ice]
+length_m = 6.0
+width_m = 6.0
+thickness_m = 0.6
+layers = 3
+[contact]
+stiffness_factor = 25.0
+[structure]
+speed_m_per_s = 2.0
+start_gap_m = 0.02
+[structure.shape]
+kind = "vertical_cylinder"
+radius_m = 0.8
+height_m = 4.0
+[run]
+duration_s = 0.4
+snapshot_interval_s = 0.0
+vtk = false
+images = false
+"#;
+    let s = Scenario::from_toml(toml).unwrap();
+    let mut sim = Simulation::new(&s).unwrap();
+    let e0 = sim.ice.kinetic_energy() + sim.ice.elastic_energy();
+    let v = sim.structure.velocity;
+    let steps = (0.4 / sim.dt) as usize;
+    let mut work = 0.0;
+    let mut worst = f64::NEG_INFINITY;
+    for step in 1..=steps {
+        let f = sim.step();
+        // The load F is the ice's force on the structure: the structure does −F·v on the ice.
+        work -= (f[0] * v.x + f[1] * v.y + f[2] * v.z) * sim.dt;
+        if step % 50 == 0 || step == steps {
+            let e = sim.ice.kinetic_energy() + sim.ice.elastic_energy() - e0;
+            worst = worst.max(e - work);
+            assert!(
+                e <= 1.02 * work + 1.0,
+                "t = {:.3} s: the ice gained {e:.4e} J, the structure did {work:.4e} J of work ({} bonds broken)",
+                sim.time,
+                sim.ice.bonds_broken()
+            );
+        }
+    }
+    assert!(sim.ice.bonds_broken() > 100, "the sheet must break");
+    assert!(work > 100.0, "work {work} J");
+    println!(
+        "work {work:.4e} J, worst excess {worst:.4e} J, {} bonds broken",
+        sim.ice.bonds_broken()
+    );
+}
