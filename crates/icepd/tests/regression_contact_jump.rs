@@ -106,22 +106,44 @@ fn the_ice_ice_range_is_eq10s_unless_that_reaches_past_compressive_failure() {
 }
 
 /// A cylinder pushed into a sheet with c_sh = 25c: the ice's kinetic and elastic energy can
-/// only come from the structure's work (gravity, buoyancy and contact store energy, fracture
-/// and the hull's rebound limit take it away). Before the fix each bond that failed in
-/// compression added 24× its stored energy, and the ice gained energy no one did work for.
+/// only come from the structure's work (gravity, buoyancy and contact store energy; fracture,
+/// drag, friction and the hull's rebound limit take it away). Before the fix each bond that
+/// failed in compression added 24× its stored energy, and the ice gained energy no one did
+/// work for. As published, and with icepd's full model (corrections, hydrostatic sheet, drag,
+/// crushing cap, friction).
 #[test]
 fn ice_gains_no_more_energy_than_the_structure_does_work() {
+    let full = r#"
+surface_correction = "energy-bending"
+partial_volume = "linear"
+[water]
+drag_coefficient = 1.0
+buoyancy = "hydrostatic"
+[contact]
+stiffness_factor = 25.0
+crushing_pressure_pa = 1.0e6
+friction = 0.15
+"#;
+    let published = "[contact]\nstiffness_factor = 25.0\n";
+    // The crushing cap keeps the hull from failing bonds in 0.4 s; the sheet is loaded all
+    // the same.
+    for (extra, must_break) in [(published, true), (full, false)] {
+        energy_bound(extra, must_break);
+    }
+}
+
+fn energy_bound(extra: &str, must_break: bool) {
     use icepd::scenario::Scenario;
     use icepd::sim::Simulation;
-    let toml = r#"
+    let toml = format!(
+        r#"
 title = "cylinder, stiff contact"
 [ice]
 length_m = 6.0
 width_m = 6.0
 thickness_m = 0.6
 layers = 3
-[contact]
-stiffness_factor = 25.0
+{extra}
 [structure]
 speed_m_per_s = 2.0
 start_gap_m = 0.02
@@ -134,8 +156,9 @@ duration_s = 0.4
 snapshot_interval_s = 0.0
 vtk = false
 images = false
-"#;
-    let s = Scenario::from_toml(toml).unwrap();
+"#
+    );
+    let s = Scenario::from_toml(&toml).unwrap();
     let mut sim = Simulation::new(&s).unwrap();
     let e0 = sim.ice.kinetic_energy() + sim.ice.elastic_energy();
     let v = sim.structure.velocity;
@@ -157,7 +180,9 @@ images = false
             );
         }
     }
-    assert!(sim.ice.bonds_broken() > 100, "the sheet must break");
+    if must_break {
+        assert!(sim.ice.bonds_broken() > 100, "the sheet must break");
+    }
     assert!(work > 100.0, "work {work} J");
     println!(
         "work {work:.4e} J, worst excess {worst:.4e} J, {} bonds broken",
