@@ -49,8 +49,9 @@ use std::sync::Mutex;
 use toml::{Table, Value};
 
 /// The per-case results a sweep tabulates (columns of `sweep.csv` after the varied keys).
-pub const RESULT_COLUMNS: [&str; 8] = [
+pub const RESULT_COLUMNS: [&str; 9] = [
     "mean_resistance_n",
+    "mean_resistance_engaged_n",
     "max_resistance_n",
     "mean_vertical_n",
     "max_vertical_n",
@@ -61,8 +62,9 @@ pub const RESULT_COLUMNS: [&str; 8] = [
 ];
 
 /// Quantities that `[reference]` values and fits may refer to.
-pub const COMPARABLE: [&str; 7] = [
+pub const COMPARABLE: [&str; 8] = [
     "mean_resistance_n",
+    "mean_resistance_engaged_n",
     "max_resistance_n",
     "mean_vertical_n",
     "max_vertical_n",
@@ -1152,6 +1154,9 @@ impl CaseResult {
 #[derive(serde::Deserialize)]
 struct SummaryFields {
     mean_resistance_n: Option<f64>,
+    /// Absent from summaries written before it was recorded (session 10): NaN.
+    #[serde(default)]
+    mean_resistance_engaged_n: Option<f64>,
     max_resistance_n: Option<f64>,
     mean_vertical_n: Option<f64>,
     max_vertical_n: Option<f64>,
@@ -1441,6 +1446,7 @@ fn read_result(dir: &Path, case: &Case) -> Result<CaseResult, SweepError> {
         case: case.name.clone(),
         values: [
             f(s.mean_resistance_n),
+            f(s.mean_resistance_engaged_n),
             f(s.max_resistance_n),
             f(s.mean_vertical_n),
             f(s.max_vertical_n),
@@ -1597,6 +1603,7 @@ fn rel(a: f64, b: f64) -> String {
 fn quantity_title(q: &str) -> &'static str {
     match q {
         "mean_resistance_n" => "mean resistance (N)",
+        "mean_resistance_engaged_n" => "engaged mean resistance (N)",
         "max_resistance_n" => "max resistance (N)",
         "mean_vertical_n" => "mean vertical (N)",
         "max_vertical_n" => "max vertical (N)",
@@ -1607,6 +1614,15 @@ fn quantity_title(q: &str) -> &'static str {
         _ => "",
     }
 }
+
+/// The results `sweep.md` shows after the comparisons with the formulas and references.
+const MD_QUANTITIES: [&str; 5] = [
+    "mean_resistance_engaged_n",
+    "max_resistance_n",
+    "mean_vertical_n",
+    "max_vertical_n",
+    "load_period_s",
+];
 
 /// The text of `sweep.md`.
 pub fn md_text(
@@ -1646,7 +1662,7 @@ pub fn md_text(
         ));
     }
     s.push_str(
-        "\nResistance: the longitudinal ice load on the structure (−Fx); means over the icebreaking window (first contact to the end of the run); Lindqvist without the submersion term; Riska (Finnish-Swedish Ice Class Rules) with `ship.bow_length_m` and `ship.parallel_length_m`. Relative differences are (icepd − other)/other.\n\n",
+        "\nResistance: the longitudinal ice load on the structure (−Fx); means over the icebreaking window (first contact to the end of the run), and the engaged mean once the whole waterline breadth is in the ice (first contact + the structure's waterline entrance length / speed; — for a run too short, or recorded before it was); Lindqvist without the submersion term; Riska (Finnish-Swedish Ice Class Rules) with `ship.bow_length_m` and `ship.parallel_length_m`. Relative differences are (icepd − other)/other.\n\n",
     );
     let mut head: Vec<String> = sweep.varied.iter().map(|k| format!("`{k}`")).collect();
     head.push("mean resistance (N)".into());
@@ -1660,12 +1676,7 @@ pub fn md_text(
         let short = title.split(" (").next().unwrap_or(title);
         head.push(format!("vs {}: {short}", sweep.reference_label));
     }
-    for q in [
-        "max_resistance_n",
-        "mean_vertical_n",
-        "max_vertical_n",
-        "load_period_s",
-    ] {
+    for q in MD_QUANTITIES {
         head.push(quantity_title(q).into());
     }
     head.extend(["dx (m)", "particles", "wall (s)", "case"].map(String::from));
@@ -1696,12 +1707,7 @@ pub fn md_text(
             row.push(md_num(refv));
             row.push(rel(r.get(q), refv));
         }
-        for q in [
-            "max_resistance_n",
-            "mean_vertical_n",
-            "max_vertical_n",
-            "load_period_s",
-        ] {
+        for q in MD_QUANTITIES {
             row.push(md_num(r.get(q)));
         }
         row.push(md_num(r.dx_m));

@@ -378,6 +378,7 @@ fn tables_and_fits_hold_the_case_results() {
         [
             "ice.thickness_m",
             "mean_resistance_n",
+            "mean_resistance_engaged_n",
             "max_resistance_n",
             "mean_vertical_n",
             "max_vertical_n",
@@ -408,6 +409,15 @@ fn tables_and_fits_hold_the_case_results() {
         for q in ["mean_resistance_n", "max_resistance_n", "wall_s"] {
             let v: f64 = row[col(&rows, q)].parse().unwrap();
             assert_eq!(v, summary[q].as_f64().unwrap(), "{q}");
+        }
+        // The engaged mean where the run was long enough for one, NaN where not.
+        let engaged = &row[col(&rows, "mean_resistance_engaged_n")];
+        match summary["mean_resistance_engaged_n"].as_f64() {
+            Some(e) => assert_eq!(engaged.parse::<f64>().unwrap(), e),
+            None => assert!(
+                engaged.parse::<f64>().map_or(true, f64::is_nan),
+                "{engaged}"
+            ),
         }
         // A cylinder is not a ship: no Lindqvist or Riska value, in the summary or the table.
         for q in ["lindqvist_resistance_n", "riska_resistance_n"] {
