@@ -2,9 +2,9 @@
 //! contact (Eq. 10, R = 2 r_sh = dx) already compressed by s0c·dx. The contact is c_sh/R =
 //! 5c/dx stiff against the bond's c/dx, so the pair's force jumped fivefold at failure and the
 //! pair flew apart with energy no one paid for; with c_sh = 25c the 12 m proxy of paper 5.1
-//! (`docs/results/diagnostics/p51s-csh25.toml`) blew up at first contact whatever the time
-//! step (bonds broke over the whole sheet within 0.05 s, before the hull had done 300 J of
-//! work). The contact now starts at dx (1 − s0c), where the bond stops: failure releases the
+//! (`docs/results/diagnostics/p51s-csh25.toml`) blew up at first contact at 80% and at 60%
+//! of the stable step alike (bonds broke over the whole sheet within 0.05 s, before the hull
+//! had done 300 J of work). The contact now starts at dx (1 − s0c), where the bond stops: failure releases the
 //! bond's energy and never adds any.
 
 use icepd::bonds::{Kernel, KernelContact, PdBody, Real, SurfaceCorrection};
