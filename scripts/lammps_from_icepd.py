@@ -77,7 +77,7 @@ def main():
 
     def need(cond, what):
         if not cond:
-            die(f"{what}: LAMMPS' peri/pmb has no such physics; set it in the icepd scenario")
+            die(f"{what}, for LAMMPS' peri/pmb to run the same physics; set it in the icepd scenario")
 
     need(ice["surface_correction"] == "off", "ice.surface_correction must be \"off\"")
     need(ice["partial_volume"] == "off", "ice.partial_volume must be \"off\"")
