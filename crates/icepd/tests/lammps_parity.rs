@@ -7,8 +7,8 @@
 //! cylinder — the bonds' stiffness and strength, the contact and Eq. 11's volumes all set it.
 //! Later peaks depend on where cracks run, which rounding alone moves (the full histories
 //! differ window by window, as two runs of one code would). The tolerance, 20%, is what the
-//! wall's sampling moves LAMMPS' own peak by (626–808 kN for walls at dx/2 to dx/4); an error of
-//! 30% in the bonds' stiffness fails it (E × 0.7 gives a peak of 528 kN).
+//! wall's sampling moves LAMMPS' own peak by (626–808 kN for walls at dx/2 to dx/4); bonds 30%
+//! too soft fail it (E × 0.7 gives a peak of 528 kN; E × 1.3, 936 kN, passes).
 use icepd::scenario::Scenario;
 use icepd::sim::Simulation;
 
