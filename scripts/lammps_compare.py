@@ -67,7 +67,7 @@ print("| quantity | icepd | LAMMPS | icepd / LAMMPS |")
 print("|---|---|---|---|")
 for k in sa:
     x, y = sa[k], sb.get(k, float("nan"))
-    r = x / y if y not in (0.0,) and y == y else float("nan")
+    r = x / y if y else float("nan")
     print(f"| {k} | {x:.4g} | {y:.4g} | {r:.3f} |")
 if len(sys.argv) > 3:
     t_max = max(a[-1][0], b[-1][0])
