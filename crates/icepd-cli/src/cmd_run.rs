@@ -181,12 +181,12 @@ pub fn check(a: &CheckArgs) -> Result<()> {
 }
 
 /// Set by SIGINT/SIGTERM/SIGHUP: the run checkpoints before its next step and exits.
-static STOP: AtomicBool = AtomicBool::new(false);
+pub(crate) static STOP: AtomicBool = AtomicBool::new(false);
 
 /// Installs the signal handler (once per process). A second signal exits at once: a
 /// checkpoint being written then is either complete or left as a temporary file beside the
 /// previous one, which stays intact.
-fn install_signal_handler() {
+pub(crate) fn install_signal_handler() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
         let r = ctrlc::set_handler(|| {
@@ -203,7 +203,16 @@ fn install_signal_handler() {
 }
 
 /// The command line, with arguments that hold spaces quoted.
-fn command_line() -> String {
+/// Program, commit and command line for `run.json`.
+pub(crate) fn run_info() -> RunInfo {
+    RunInfo {
+        program: format!("icepd {}", env!("CARGO_PKG_VERSION")),
+        git_commit: env!("ICEPD_GIT_COMMIT").to_string(),
+        command_line: command_line(),
+    }
+}
+
+pub(crate) fn command_line() -> String {
     std::env::args()
         .map(|a| {
             if a.is_empty() || a.contains([' ', '"', '\'']) {
@@ -261,7 +270,10 @@ fn resume_scenario(a: &RunArgs, dir: &Path) -> Result<(Scenario, String, String)
             "{}: the scenario differs from the checkpoint's (written by icepd {version}), so the run cannot be resumed with it: {}",
             path.display(),
             if diff.is_empty() {
-                "scenario hash differs".into()
+                format!(
+                    "same scenario, but written by code of another physics revision (this build: {})",
+                    icepd::PHYSICS_REVISION
+                )
             } else {
                 diff.join("; ")
             }
@@ -337,11 +349,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
     let opts = RunOptions {
         resume: a.resume.is_some(),
         stop: Some(&STOP),
-        info: RunInfo {
-            program: format!("icepd {}", env!("CARGO_PKG_VERSION")),
-            git_commit: env!("ICEPD_GIT_COMMIT").to_string(),
-            command_line: command_line(),
-        },
+        info: run_info(),
     };
     let outcome = sim::run_with(&s, &out, &opts, |p| {
         if let Some(b) = &bar {

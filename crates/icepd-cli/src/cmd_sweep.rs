@@ -2,7 +2,7 @@
 use crate::input_error;
 use anyhow::Result;
 use clap::Args;
-use icepd::sweep::{self, Event, RunOptions, Sweep, SweepError};
+use icepd::sweep::{self, CaseState, Event, RunOptions, Sweep, SweepError};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::time::Instant;
@@ -27,6 +27,10 @@ pub struct SweepArgs {
     /// Accept a time step above the stable limit.
     #[arg(long)]
     pub force: bool,
+    /// Take cases computed by code of another physics revision (stale) as finished instead of
+    /// refusing the folder; sweep.md lists them.
+    #[arg(long)]
+    pub accept_stale: bool,
     /// Set a scenario key for every case, on top of the sweep file's [set] (repeatable), e.g.
     /// `--set ice.layers=2` for a quick coarse pass. VALUE is TOML (a number, true, "text");
     /// a bare word is taken as a string.
@@ -65,10 +69,14 @@ pub fn run(a: &SweepArgs) -> Result<()> {
         sw.base.display(),
         out.display()
     );
+    crate::cmd_run::install_signal_handler();
     let opts = RunOptions {
         jobs: a.jobs,
         only: a.cases.clone(),
         force: a.force,
+        accept_stale: a.accept_stale,
+        info: crate::cmd_run::run_info(),
+        stop: Some(&crate::cmd_run::STOP),
     };
     // Log progress at most every few seconds per case, so parallel jobs stay readable.
     let last_log: Mutex<Vec<(String, Instant)>> = Mutex::new(Vec::new());
@@ -118,9 +126,24 @@ pub fn run(a: &SweepArgs) -> Result<()> {
             mean_resistance_n,
             wall_s
         ),
+        Event::Resuming { case, step } => {
+            tracing::info!("case {case}: unfinished, resuming from its checkpoint at step {step}")
+        }
+        Event::Interrupted { case, step, time_s } => tracing::warn!(
+            "case {case}: interrupted at step {step} (t = {time_s:.4} s), checkpoint kept"
+        ),
         Event::Failed { case, error } => tracing::error!("case {case}: failed: {error}"),
     };
-    let report = sweep::run(&sw, &out, &opts, &on).map_err(map_err)?;
+    let report = match sweep::run(&sw, &out, &opts, &on) {
+        Err(e @ SweepError::Interrupted { .. }) => {
+            return Err(anyhow::Error::new(crate::Interrupted(format!(
+                "sweep {e}: icepd sweep {} --out {}",
+                a.sweep.display(),
+                out.display()
+            ))))
+        }
+        r => r.map_err(map_err)?,
+    };
     println!(
         "{} cases: {} run now, {} finished earlier, {} without results",
         sw.cases.len(),
@@ -182,7 +205,17 @@ fn check(sw: &Sweep, out: &Path, a: &SweepArgs) -> Result<()> {
                 c.name, sim.dt, sim.stable_dt
             )));
         }
-        let done = Sweep::case_dir(out, c).join("summary.json").exists();
+        let state = match sweep::case_state(&Sweep::case_dir(out, c), c).map_err(map_err)? {
+            CaseState::Finished => "  [has results]".to_string(),
+            CaseState::OtherRevision { revision } => format!(
+                "  [stale results: {}; this build {}]",
+                sweep::describe_revision(revision),
+                icepd::PHYSICS_REVISION
+            ),
+            CaseState::Resumable { step } => format!("  [unfinished: resumes from step {step}]"),
+            CaseState::Partial => "  [unfinished, no checkpoint: starts over]".to_string(),
+            CaseState::Absent => String::new(),
+        };
         println!(
             "  {:<40} dx {:.4} m, {} particles, {} steps of {:.3e} s, s0t {:.6}, s0c {:.6}, Lindqvist {}{}",
             c.name,
@@ -194,7 +227,7 @@ fn check(sw: &Sweep, out: &Path, a: &SweepArgs) -> Result<()> {
             c.scenario.ice.s0_compression(),
             sim.lindqvist_resistance()
                 .map_or("— (not a ship)".into(), |l| format!("{l:.0} N")),
-            if done { "  [has results]" } else { "" }
+            state
         );
     }
     Ok(())

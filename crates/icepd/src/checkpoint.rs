@@ -101,12 +101,50 @@ fn read_header_from(f: &mut impl Read) -> Result<Header, CheckpointError> {
 /// The header, the program version and the resolved scenario (physics part) a checkpoint was
 /// written with, read without the rest of the payload (to refuse a resume early and say why).
 pub fn read_identity(path: &Path) -> Result<(Header, String, String), CheckpointError> {
-    let mut f = BufReader::new(File::open(path)?);
-    let header = read_header_from(&mut f)?;
-    let mut d = Decoder::new(f, header.payload_len);
+    let (header, mut d) = open_payload(path)?;
     let version = d.str()?;
     let toml = d.str()?;
     Ok((header, version, toml))
+}
+
+/// The checked header and a decoder at the start of the payload, without the CRC pass of
+/// [`load`]: for reading the first fields of a checkpoint cheaply.
+pub fn open_payload(path: &Path) -> Result<(Header, Decoder<BufReader<File>>), CheckpointError> {
+    let mut f = BufReader::new(File::open(path)?);
+    let header = read_header_from(&mut f)?;
+    let len = header.payload_len;
+    Ok((header, Decoder::new(f, len)))
+}
+
+/// Checks that the file is whole: its length is the header's and its payload's CRC matches.
+pub fn verify(path: &Path) -> Result<Header, CheckpointError> {
+    let mut f = BufReader::with_capacity(1 << 16, File::open(path)?);
+    let header = read_header_from(&mut f)?;
+    check_payload(&mut f, &header)?;
+    Ok(header)
+}
+
+fn check_payload(f: &mut BufReader<File>, header: &Header) -> Result<(), CheckpointError> {
+    let file_len = f.get_ref().metadata()?.len();
+    if file_len != HEADER_LEN + header.payload_len {
+        return Err(CheckpointError::Corrupt(format!(
+            "{file_len} bytes, the header announces {}",
+            HEADER_LEN + header.payload_len
+        )));
+    }
+    let mut crc = crc32fast::Hasher::new();
+    let mut buf = vec![0u8; 1 << 16];
+    loop {
+        let k = f.read(&mut buf)?;
+        if k == 0 {
+            break;
+        }
+        crc.update(&buf[..k]);
+    }
+    if crc.finalize() != header.crc {
+        return Err(CheckpointError::Corrupt("CRC mismatch".into()));
+    }
+    Ok(())
 }
 
 /// Writes a checkpoint atomically: `write` streams the payload, which is checksummed on the
@@ -146,25 +184,7 @@ pub fn load<T>(
 ) -> Result<T, CheckpointError> {
     let mut f = BufReader::with_capacity(1 << 16, File::open(path)?);
     let header = read_header_from(&mut f)?;
-    let file_len = f.get_ref().metadata()?.len();
-    if file_len != HEADER_LEN + header.payload_len {
-        return Err(CheckpointError::Corrupt(format!(
-            "{file_len} bytes, the header announces {}",
-            HEADER_LEN + header.payload_len
-        )));
-    }
-    let mut crc = crc32fast::Hasher::new();
-    let mut buf = vec![0u8; 1 << 16];
-    loop {
-        let k = f.read(&mut buf)?;
-        if k == 0 {
-            break;
-        }
-        crc.update(&buf[..k]);
-    }
-    if crc.finalize() != header.crc {
-        return Err(CheckpointError::Corrupt("CRC mismatch".into()));
-    }
+    check_payload(&mut f, &header)?;
     f.seek(SeekFrom::Start(HEADER_LEN))?;
     let mut dec = Decoder {
         r: f,

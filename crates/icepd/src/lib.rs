@@ -8,6 +8,13 @@
 //! stable time step, dynamic relaxation) · `forces` (gravity, buoyancy) · `contact` (short-range
 //! forces, cell lists) · `bodies` (rigid structures) · `scenario` (TOML input) · `output` (CSV,
 //! VTU/PVD, PNG) · `checkpoint` (resumable run state) · `record` (run.json) · `analysis` (loads, periods, fragments) · `empirical` (Lindqvist).
+/// Revision of the physics: bumped whenever a change of the code changes the results of a run
+/// of the same scenario (not for speed-ups that leave them bit for bit, nor for new options
+/// that are off by default). `summary.json` records it, checkpoints are tied to it (it enters
+/// [`scenario::Scenario::physics_hash`]), and a sweep does not take a case computed with
+/// another revision as finished (`docs/model.md`, "Physics revisions", lists them).
+pub const PHYSICS_REVISION: u32 = 1;
+
 pub mod analysis;
 pub mod bodies;
 pub mod bonds;

@@ -386,8 +386,16 @@ impl Scenario {
     /// Hash (FNV-1a, 64 bit) of the resolved scenario without the checkpoint cadence: what a
     /// checkpoint must match to be resumed. The cadence is left out because it does not change
     /// the results, and a resumed run may well want another one.
+    ///
+    /// The hash covers [`crate::PHYSICS_REVISION`] too: a checkpoint written by code with
+    /// other physics is not resumed.
     pub fn physics_hash(&self) -> u64 {
-        fnv1a64(self.physics_toml().as_bytes())
+        let text = format!(
+            "physics revision {}\n{}",
+            crate::PHYSICS_REVISION,
+            self.physics_toml()
+        );
+        fnv1a64(text.as_bytes())
     }
 
     /// The resolved scenario without the checkpoint cadence (what [`physics_hash`] hashes).

@@ -454,6 +454,8 @@ pub fn riska_resistance(s: &Scenario) -> f64 {
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct RunSummary {
     pub title: String,
+    /// [`crate::PHYSICS_REVISION`] of the code that computed the run.
+    pub physics_revision: u32,
     /// Mean longitudinal resistance (N) over the icebreaking window.
     pub mean_resistance_n: f64,
     pub max_resistance_n: f64,
@@ -747,6 +749,18 @@ pub fn load_checkpoint(dir: &Path, scenario: &Scenario) -> Result<Simulation, Si
 }
 
 /// Reads `dir/checkpoint.bin` into a simulation freshly built from the same scenario.
+/// The step a run's checkpoint was written at, after checking the file is whole (length and
+/// CRC). The payload starts with the program version, the scenario, the time step and the step
+/// (see `write_checkpoint`).
+pub fn checkpoint_step(path: &Path) -> Result<u64, CheckpointError> {
+    checkpoint::verify(path)?;
+    let (_, mut d) = checkpoint::open_payload(path)?;
+    let _version = d.str()?;
+    let _toml = d.str()?;
+    let _dt = d.f64()?;
+    d.u64()
+}
+
 fn read_checkpoint(dir: &Path, sim: &mut Simulation) -> Result<LoopState, SimError> {
     let path = dir.join(CHECKPOINT_FILE);
     let hash = sim.scenario.physics_hash();
@@ -759,7 +773,10 @@ fn read_checkpoint(dir: &Path, sim: &mut Simulation) -> Result<LoopState, SimErr
             return Err(CheckpointError::Mismatch(format!(
                 "the scenario has changed since the checkpoint ({})",
                 if diff.is_empty() {
-                    "hash differs".to_string()
+                    format!(
+                        "same scenario, but written by code of another physics revision (this build: {})",
+                        crate::PHYSICS_REVISION
+                    )
                 } else {
                     diff.join("; ")
                 }
@@ -1217,6 +1234,7 @@ fn finish_summary(
     let engaged = engaged_window(sim, st.first_contact, &st.ts);
     RunSummary {
         title: sim.scenario.title.clone(),
+        physics_revision: crate::PHYSICS_REVISION,
         mean_resistance_n: analysis::window_mean(&st.ts, &res_series, w0, w1),
         max_resistance_n: st.max_res,
         mean_lateral_n: analysis::window_mean(&st.ts, &st.fy, w0, w1),

@@ -32,19 +32,23 @@
 //! # reference = { mean_resistance_n = 318364 }
 //! ```
 //!
-//! Each case runs into `DIR/cases/<name>/` (see [`crate::sim::run`]); a case is finished when
-//! its `summary.json` exists (written last, atomically) and its `scenario.resolved.toml`
-//! matches the case, so a rerun on the same DIR runs only what is missing. Outputs:
+//! Each case runs into `DIR/cases/<name>/` (see [`crate::sim::run_with`]); a case is finished
+//! when its `summary.json` exists (written last, atomically), records this build's
+//! [`crate::PHYSICS_REVISION`], and its `scenario.resolved.toml` matches the case, so a rerun on
+//! the same DIR runs only what is missing; an unfinished case with a checkpoint of its scenario
+//! continues from there ([`CaseState`]). Outputs:
 //! `DIR/sweep.csv`, `DIR/sweep.md`, `DIR/fit.csv` (when fits are asked),
 //! `DIR/plots/mean_load.png`, `DIR/plots/load_histories.png` and a copy of the sweep file,
 //! `DIR/sweep.toml`.
 
+use crate::checkpoint;
 use crate::output::csv::push_shortest;
 use crate::output::{self, LegendPosition, LinePlot, Series, SeriesStyle};
+use crate::record::RunInfo;
 use crate::scenario::Scenario;
-use crate::sim::{self, RunProgress, Simulation};
+use crate::sim::{self, RunOutcome, RunProgress, Simulation, CHECKPOINT_FILE};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Mutex;
 use toml::{Table, Value};
 
@@ -132,6 +136,30 @@ pub enum SweepError {
     /// Some cases failed; the others ran and the tables hold them.
     #[error("{} of {total} cases failed: {}", failed.len(), failed.join("; "))]
     Failed { failed: Vec<String>, total: usize },
+    /// Stopped on request ([`RunOptions::stop`]): the cases that were running kept their
+    /// checkpoints, the tables hold the finished ones.
+    #[error("interrupted: {}; rerun the same command to continue", describe_interrupted(.interrupted, .not_started))]
+    Interrupted {
+        /// Cases stopped with a checkpoint, as "name (step N)".
+        interrupted: Vec<String>,
+        /// Cases that had not started.
+        not_started: Vec<String>,
+    },
+}
+
+fn describe_interrupted(interrupted: &[String], not_started: &[String]) -> String {
+    let mut parts = Vec::new();
+    if !interrupted.is_empty() {
+        parts.push(format!("checkpoint kept for {}", interrupted.join(", ")));
+    }
+    if !not_started.is_empty() {
+        parts.push(format!("not started: {}", not_started.join(", ")));
+    }
+    if parts.is_empty() {
+        "before any case started".into()
+    } else {
+        parts.join("; ")
+    }
 }
 
 impl SweepError {
@@ -1081,21 +1109,33 @@ pub fn linear_fit(x: &[f64], y: &[f64]) -> Option<LinearFit> {
 
 /// How to run a sweep.
 #[derive(Clone, Debug)]
-pub struct RunOptions {
+pub struct RunOptions<'a> {
     /// Cases run at once, each on its own pool of threads / jobs threads.
     pub jobs: usize,
     /// Run only these cases (by name); empty: all. The tables cover every finished case.
     pub only: Vec<String>,
     /// Accept a time step above the stable limit.
     pub force: bool,
+    /// Take cases computed by code of another physics revision as finished (they are listed
+    /// in `sweep.md`); otherwise such a folder is an error, as results are never overwritten.
+    pub accept_stale: bool,
+    /// Program, commit and command line, for every case's `run.json`.
+    pub info: RunInfo,
+    /// When set (by a signal handler, say), the running cases write a checkpoint and stop, no
+    /// further case starts, and [`run`] returns [`SweepError::Interrupted`]; a rerun on the
+    /// same DIR resumes those cases from their checkpoints.
+    pub stop: Option<&'a AtomicBool>,
 }
 
-impl Default for RunOptions {
+impl Default for RunOptions<'_> {
     fn default() -> Self {
         RunOptions {
             jobs: 1,
             only: Vec::new(),
             force: false,
+            accept_stale: false,
+            info: RunInfo::default(),
+            stop: None,
         }
     }
 }
@@ -1120,6 +1160,18 @@ pub enum Event<'a> {
         case: &'a str,
         mean_resistance_n: f64,
         wall_s: f64,
+    },
+    /// An unfinished case found with a checkpoint of the same scenario: it continues from
+    /// there instead of starting over.
+    Resuming {
+        case: &'a str,
+        step: u64,
+    },
+    /// Stopped on request with a checkpoint at `step`.
+    Interrupted {
+        case: &'a str,
+        step: u64,
+        time_s: f64,
     },
     Failed {
         case: &'a str,
@@ -1187,20 +1239,78 @@ pub struct Report {
     pub fits: Vec<FitResult>,
 }
 
-enum State {
+/// What a case's folder holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CaseState {
     Finished,
+    /// Results of this scenario computed by code of another physics revision (`None`: written
+    /// before `summary.json` recorded it): stale, taken as finished only when asked
+    /// ([`RunOptions::accept_stale`]).
+    OtherRevision {
+        revision: Option<u32>,
+    },
+    /// Started but not finished, with no usable checkpoint: redone from scratch.
     Partial,
+    /// Started but not finished, with a checkpoint of this case's scenario at `step`.
+    Resumable {
+        step: u64,
+    },
     Absent,
+}
+
+/// What a case to run starts from.
+#[derive(Clone, Copy, PartialEq)]
+enum Start {
+    Fresh,
+    /// Clear the folder a killed run left without a checkpoint, then start.
+    Clear,
+    /// Continue from the checkpoint.
+    Resume,
+}
+
+/// The physics revision `dir/summary.json` records (None if absent or unreadable).
+fn summary_revision(dir: &Path) -> Option<u32> {
+    #[derive(serde::Deserialize)]
+    struct Revision {
+        physics_revision: Option<u32>,
+    }
+    let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
+    serde_json::from_str::<Revision>(&text)
+        .ok()?
+        .physics_revision
+}
+
+/// "revision N", or what an unrecorded one means.
+pub fn describe_revision(revision: Option<u32>) -> String {
+    match revision {
+        Some(r) => format!("physics revision {r}"),
+        None => "no recorded physics revision (written before icepd recorded it)".into(),
+    }
+}
+
+/// The step of the checkpoint in `dir` if it was written for `case`'s scenario; None if there
+/// is none, or it is unreadable or of another scenario (the case then starts over).
+fn resumable_step(dir: &Path, case: &Case) -> Option<u64> {
+    let path = dir.join(CHECKPOINT_FILE);
+    let (header, _version, toml) = checkpoint::read_identity(&path).ok()?;
+    if header.scenario_hash != case.scenario.physics_hash() || toml != case.scenario.physics_toml()
+    {
+        return None;
+    }
+    sim::checkpoint_step(&path).ok()
 }
 
 /// Whether `dir` holds the finished results of `case`. A folder with results of a different
 /// scenario is an error: it is never overwritten.
-fn case_state(dir: &Path, case: &Case) -> Result<State, SweepError> {
+pub fn case_state(dir: &Path, case: &Case) -> Result<CaseState, SweepError> {
     if !dir.exists() {
-        return Ok(State::Absent);
+        return Ok(CaseState::Absent);
     }
     if !dir.join("summary.json").exists() {
-        return Ok(State::Partial);
+        return Ok(match resumable_step(dir, case) {
+            Some(step) => CaseState::Resumable { step },
+            None => CaseState::Partial,
+        });
     }
     let held = std::fs::read_to_string(dir.join("scenario.resolved.toml"))
         .ok()
@@ -1214,7 +1324,12 @@ fn case_state(dir: &Path, case: &Case) -> Result<State, SweepError> {
     };
     let held = held.resolved();
     if held == case.scenario {
-        return Ok(State::Finished);
+        let revision = summary_revision(dir);
+        return Ok(if revision == Some(crate::PHYSICS_REVISION) {
+            CaseState::Finished
+        } else {
+            CaseState::OtherRevision { revision }
+        });
     }
     let diff = scenario_diff(&held, &case.scenario);
     Err(input(format!(
@@ -1301,13 +1416,32 @@ pub fn run(
     }
     let mut todo = Vec::new();
     let mut skipped = Vec::new();
+    let mut resuming = Vec::new();
+    let mut stale = Vec::new();
     for c in &sweep.cases {
         let dir = Sweep::case_dir(out, c);
         let selected = opts.only.is_empty() || opts.only.contains(&c.name);
         match case_state(&dir, c)? {
-            State::Finished => skipped.push(c.name.clone()),
-            State::Partial if selected => todo.push((c, true)),
-            State::Absent if selected => todo.push((c, false)),
+            CaseState::Finished => skipped.push(c.name.clone()),
+            CaseState::OtherRevision { revision } if opts.accept_stale => {
+                stale.push(format!("{} ({})", c.name, describe_revision(revision)));
+                skipped.push(c.name.clone())
+            }
+            CaseState::OtherRevision { revision } => {
+                return Err(input(format!(
+                    "case {}: {} holds results of this scenario from code with {}, and this build computes physics revision {}; results are never overwritten: choose another --out, move that folder away, or pass --accept-stale to tabulate them as they are",
+                    c.name,
+                    dir.display(),
+                    describe_revision(revision),
+                    crate::PHYSICS_REVISION
+                )))
+            }
+            CaseState::Partial if selected => todo.push((c, Start::Clear)),
+            CaseState::Resumable { step } if selected => {
+                resuming.push((c.name.clone(), step));
+                todo.push((c, Start::Resume))
+            }
+            CaseState::Absent if selected => todo.push((c, Start::Fresh)),
             _ => {}
         }
     }
@@ -1319,10 +1453,16 @@ pub fn run(
     for name in &skipped {
         on(Event::Skipped { case: name });
     }
-    // A folder without summary.json is what a killed run leaves: redo it from scratch, so no
-    // stale snapshot of the interrupted run survives next to the new results.
-    for (c, partial) in &todo {
-        if *partial {
+    for (name, step) in &resuming {
+        on(Event::Resuming {
+            case: name,
+            step: *step,
+        });
+    }
+    // A folder without summary.json or a checkpoint of its case is what a killed run leaves:
+    // redo it from scratch, so no stale snapshot of it survives next to the new results.
+    for (c, start) in &todo {
+        if *start == Start::Clear {
             let dir = Sweep::case_dir(out, c);
             std::fs::remove_dir_all(&dir)
                 .map_err(io_err(format!("clearing the unfinished {}", dir.display())))?;
@@ -1333,7 +1473,12 @@ pub fn run(
     let jobs = opts.jobs.min(total.max(1));
     let failures: Mutex<Vec<String>> = Mutex::new(Vec::new());
     let ran: Mutex<Vec<String>> = Mutex::new(Vec::new());
-    let run_one = |index: usize, case: &Case| {
+    let interrupted: Mutex<Vec<String>> = Mutex::new(Vec::new());
+    let stopped = || opts.stop.is_some_and(|s| s.load(Ordering::SeqCst));
+    let run_one = |index: usize, case: &Case, start: Start| {
+        if stopped() {
+            return;
+        }
         let dir = Sweep::case_dir(out, case);
         on(Event::Started {
             case: &case.name,
@@ -1341,20 +1486,33 @@ pub fn run(
             total,
             threads: rayon::current_num_threads(),
         });
-        let r = sim::run(&case.scenario, &dir, |p| {
+        let run_opts = sim::RunOptions {
+            resume: start == Start::Resume,
+            stop: opts.stop,
+            info: opts.info.clone(),
+        };
+        let r = sim::run_with(&case.scenario, &dir, &run_opts, |p| {
             on(Event::Progress {
                 case: &case.name,
                 progress: p,
             })
         });
         match r {
-            Ok(s) => {
+            Ok(RunOutcome::Completed(s)) => {
                 on(Event::Finished {
                     case: &case.name,
                     mean_resistance_n: s.mean_resistance_n,
                     wall_s: s.wall_s,
                 });
                 lock(&ran).push(case.name.clone());
+            }
+            Ok(RunOutcome::Interrupted { step, time_s, .. }) => {
+                on(Event::Interrupted {
+                    case: &case.name,
+                    step,
+                    time_s,
+                });
+                lock(&interrupted).push(format!("{} (step {step})", case.name));
             }
             Err(e) => {
                 let msg = e.to_string();
@@ -1367,8 +1525,8 @@ pub fn run(
         }
     };
     if jobs <= 1 {
-        for (i, (c, _)) in todo.iter().enumerate() {
-            run_one(i, c);
+        for (i, (c, start)) in todo.iter().enumerate() {
+            run_one(i, c, *start);
         }
     } else {
         // Each job gets its own pool, so the cases' parallel loops do not compete for one.
@@ -1387,8 +1545,8 @@ pub fn run(
                     };
                     loop {
                         let i = next.fetch_add(1, Ordering::Relaxed);
-                        let Some((c, _)) = todo.get(i) else { break };
-                        pool.install(|| run_one(i, c));
+                        let Some((c, start)) = todo.get(i) else { break };
+                        pool.install(|| run_one(i, c, *start));
                     }
                 });
             }
@@ -1413,8 +1571,25 @@ pub fn run(
         }
     }
     let fits = compute_fits(sweep, &results);
-    write_tables(sweep, out, &results, &fits, &missing)?;
+    write_tables(sweep, out, &results, &fits, &missing, &stale)?;
     write_plots(sweep, out, &results, &fits)?;
+    let interrupted = std::mem::take(&mut *lock(&interrupted));
+    if stopped() {
+        let not_started = todo
+            .iter()
+            .map(|(c, _)| &c.name)
+            .filter(|n| {
+                !ran.contains(n)
+                    && !interrupted.iter().any(|i| i.starts_with(&format!("{n} (")))
+                    && !failed.iter().any(|f| f.starts_with(&format!("{n}: ")))
+            })
+            .cloned()
+            .collect();
+        return Err(SweepError::Interrupted {
+            interrupted,
+            not_started,
+        });
+    }
     if !failed.is_empty() {
         return Err(SweepError::Failed {
             failed,
@@ -1630,6 +1805,7 @@ pub fn md_text(
     results: &[CaseResult],
     fits: &[FitResult],
     missing: &[String],
+    stale: &[String],
 ) -> String {
     let mut s = format!("# {}\n\n", sweep.title);
     s.push_str(&format!(
@@ -1749,6 +1925,13 @@ pub fn md_text(
             ));
         }
     }
+    if !stale.is_empty() {
+        s.push_str(&format!(
+            "\nComputed by code of another physics revision than this build's ({}), taken as they are (`--accept-stale`): {}.\n",
+            crate::PHYSICS_REVISION,
+            stale.join(", ")
+        ));
+    }
     if !missing.is_empty() {
         s.push_str(&format!(
             "\nNot finished (no results yet): {}. Rerun the same command to finish them.\n",
@@ -1794,13 +1977,14 @@ fn write_tables(
     results: &[CaseResult],
     fits: &[FitResult],
     missing: &[String],
+    stale: &[String],
 ) -> Result<(), SweepError> {
     let w = |name: &str, text: String| {
         output::write_atomic(out.join(name), text.as_bytes())
             .map_err(io_err(format!("writing {}", out.join(name).display())))
     };
     w("sweep.csv", csv_text(sweep, results))?;
-    w("sweep.md", md_text(sweep, results, fits, missing))?;
+    w("sweep.md", md_text(sweep, results, fits, missing, stale))?;
     if !fits.is_empty() {
         w("fit.csv", fit_csv_text(fits))?;
     }

@@ -1,7 +1,8 @@
 //! Parameter sweeps on a tiny sheet (1,200 particles, 0.15 s simulated, about a second per
 //! case): key-path overrides and their rejection, resuming after a kill, the tables and fits.
-use icepd::sweep::{self, linear_fit, Event, RunOptions, Sweep};
+use icepd::sweep::{self, linear_fit, CaseState, Event, RunOptions, Sweep, SweepError};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 const BASE: &str = r#"
 title = "tiny cylinder"
@@ -299,6 +300,163 @@ fn killed_sweep_reruns_only_the_missing_cases() {
 }
 
 #[test]
+fn interrupted_sweep_resumes_from_the_checkpoint_as_if_never_stopped() {
+    let d = scratch("interrupt");
+    let body = TWO_THICKNESSES.replace("[vary]", "[set]\nrun.log_every = 100\n[vary]");
+    let (_, s) = sweep_file(&d, "thick", &body);
+    let s = s.unwrap();
+    let whole = d.join("whole");
+    sweep::run(&s, &whole, &RunOptions::default(), &quiet).unwrap();
+
+    // Stop (as on SIGINT) during the second case, at step 600 of its 1,633.
+    let out = d.join("out");
+    let stop = AtomicBool::new(false);
+    let opts = RunOptions {
+        stop: Some(&stop),
+        ..RunOptions::default()
+    };
+    let on = |e: Event<'_>| {
+        if let Event::Progress { case, progress } = e {
+            if case == "thickness_m=0.8" && progress.step >= 600 {
+                stop.store(true, Ordering::SeqCst);
+            }
+        }
+    };
+    let e = sweep::run(&s, &out, &opts, &on).unwrap_err();
+    let SweepError::Interrupted {
+        interrupted,
+        not_started,
+    } = &e
+    else {
+        panic!("expected an interruption, got {e}");
+    };
+    assert_eq!(interrupted, &["thickness_m=0.8 (step 600)"]);
+    assert!(not_started.is_empty(), "{not_started:?}");
+    let case = &s.cases[1];
+    let dir = Sweep::case_dir(&out, case);
+    assert_eq!(
+        sweep::case_state(&dir, case).unwrap(),
+        CaseState::Resumable { step: 600 }
+    );
+    assert!(!dir.join("summary.json").exists());
+    // The tables hold the finished case only.
+    let rows = csv_rows(&out.join("sweep.csv"));
+    assert_eq!(rows.len(), 2, "{rows:?}");
+
+    // A rerun continues the case from step 600 and writes what the uninterrupted sweep wrote.
+    let resumed = std::sync::Mutex::new(Vec::new());
+    let on = |e: Event<'_>| {
+        if let Event::Resuming { case, step } = e {
+            resumed.lock().unwrap().push((case.to_string(), step));
+        }
+    };
+    let r = sweep::run(&s, &out, &RunOptions::default(), &on).unwrap();
+    assert_eq!(r.ran, ["thickness_m=0.8"]);
+    assert_eq!(r.skipped, ["thickness_m=0.6"]);
+    assert_eq!(
+        *resumed.lock().unwrap(),
+        [("thickness_m=0.8".to_string(), 600)]
+    );
+    let read = |root: &Path, f: &str| {
+        std::fs::read_to_string(Sweep::case_dir(root, case).join(f)).unwrap()
+    };
+    assert_eq!(read(&out, "ice_load.csv"), read(&whole, "ice_load.csv"));
+    assert_eq!(read(&out, "fragments.csv"), read(&whole, "fragments.csv"));
+    // run.json tells the two segments.
+    let record: serde_json::Value = serde_json::from_str(&read(&out, "run.json")).unwrap();
+    assert_eq!(record["segments"].as_array().unwrap().len(), 2, "{record}");
+    assert!(!dir.join(icepd::sim::CHECKPOINT_FILE).exists());
+
+    // A checkpoint of another scenario is not resumed: the case starts over.
+    let other = d.join("other");
+    std::fs::create_dir_all(Sweep::case_dir(&other, case)).unwrap();
+    std::fs::copy(
+        Sweep::case_dir(&whole, &s.cases[0]).join("scenario.resolved.toml"),
+        Sweep::case_dir(&other, case).join("scenario.resolved.toml"),
+    )
+    .unwrap();
+    std::fs::write(
+        Sweep::case_dir(&other, case).join(icepd::sim::CHECKPOINT_FILE),
+        b"not a checkpoint",
+    )
+    .unwrap();
+    assert_eq!(
+        sweep::case_state(&Sweep::case_dir(&other, case), case).unwrap(),
+        CaseState::Partial
+    );
+
+    // A stop set before the sweep starts runs nothing and says so.
+    let stop = AtomicBool::new(true);
+    let e = sweep::run(
+        &s,
+        &d.join("none"),
+        &RunOptions {
+            stop: Some(&stop),
+            ..RunOptions::default()
+        },
+        &quiet,
+    )
+    .unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.contains("not started: thickness_m=0.6, thickness_m=0.8"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn results_of_another_physics_revision_are_not_taken_as_finished() {
+    let d = scratch("stale");
+    let (_, s) = sweep_file(&d, "thick", TWO_THICKNESSES);
+    let s = s.unwrap();
+    let out = d.join("out");
+    sweep::run(&s, &out, &RunOptions::default(), &quiet).unwrap();
+    let summary = Sweep::case_dir(&out, &s.cases[0]).join("summary.json");
+    let text = std::fs::read_to_string(&summary).unwrap();
+    let line = format!("\"physics_revision\": {},", icepd::PHYSICS_REVISION);
+    assert!(text.contains(&line), "{text}");
+    // As written by code before the revision was recorded, and by a later revision.
+    for (edited, says) in [
+        (
+            text.replace(&line, ""),
+            "no recorded physics revision".to_string(),
+        ),
+        (
+            text.replace(
+                &line,
+                &format!("\"physics_revision\": {},", icepd::PHYSICS_REVISION + 1),
+            ),
+            format!("physics revision {}", icepd::PHYSICS_REVISION + 1),
+        ),
+    ] {
+        std::fs::write(&summary, &edited).unwrap();
+        let e = sweep::run(&s, &out, &RunOptions::default(), &quiet).unwrap_err();
+        assert!(e.is_input(), "{e}");
+        let msg = e.to_string();
+        assert!(
+            msg.contains("thickness_m=0.6")
+                && msg.contains(&says)
+                && msg.contains("--accept-stale"),
+            "{msg}"
+        );
+        assert_eq!(
+            std::fs::read_to_string(&summary).unwrap(),
+            edited,
+            "never overwritten"
+        );
+        let opts = RunOptions {
+            accept_stale: true,
+            ..RunOptions::default()
+        };
+        let r = sweep::run(&s, &out, &opts, &quiet).unwrap();
+        assert!(r.ran.is_empty());
+        assert_eq!(r.skipped.len(), 2);
+        let md = std::fs::read_to_string(out.join("sweep.md")).unwrap();
+        assert!(md.contains(&format!("thickness_m=0.6 ({says}")), "{md}");
+    }
+}
+
+#[test]
 fn case_filter_runs_part_and_jobs_do_not_change_results() {
     let d = scratch("filter");
     let (_, s) = sweep_file(&d, "thick", TWO_THICKNESSES);
@@ -545,7 +703,7 @@ fn command_line_settings_apply_to_every_case() {
         assert_eq!(c.scenario.run.duration_s, 0.05);
     }
     assert_eq!(s.cases[1].scenario.ice.thickness_m, 0.8);
-    let md = sweep::md_text(&s, &[], &[], &[]);
+    let md = sweep::md_text(&s, &[], &[], &[], &[]);
     assert!(md.contains("`ice.layers = 2`"), "{md}");
     let varied = vec![sweep::parse_setting("ice.thickness_m=1.0").unwrap()];
     let e = Sweep::load_with(&p, &varied).unwrap_err().to_string();
