@@ -398,11 +398,13 @@ impl Scenario {
         fnv1a64(text.as_bytes())
     }
 
-    /// The resolved scenario without the checkpoint cadence (what [`physics_hash`] hashes).
+    /// The resolved scenario without the checkpoint cadence and the title, a label (what
+    /// [`physics_hash`] hashes).
     ///
     /// [`physics_hash`]: Scenario::physics_hash
     pub fn physics_toml(&self) -> String {
         let mut s = self.clone();
+        s.title.clear();
         s.run.checkpoint_every_steps = 0;
         s.run.checkpoint_every_min = 0.0;
         s.resolved_toml()

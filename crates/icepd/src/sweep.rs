@@ -547,9 +547,14 @@ impl Sweep {
         let mut cases = Vec::with_capacity(drafts.len());
         for d in drafts {
             let all: Vec<(String, Value)> = set.iter().chain(&d.overrides).cloned().collect();
-            let scenario = scenario_with(&base_table, &all)
+            let mut scenario = scenario_with(&base_table, &all)
                 .map_err(|e| input(format!("case {}: {e}", d.name)))?
                 .resolved();
+            // The base's title describes the base (its thickness, say); a case's plots and
+            // summary are titled by the sweep and the case, unless the case sets a title.
+            if !all.iter().any(|(k, _)| k == "title") {
+                scenario.title = format!("{title}: {}", d.name);
+            }
             let mut table = base_table.clone();
             for (k, v) in &all {
                 // Cannot fail: scenario_with applied the same paths.
@@ -1322,7 +1327,9 @@ pub fn case_state(dir: &Path, case: &Case) -> Result<CaseState, SweepError> {
             dir.display()
         )));
     };
-    let held = held.resolved();
+    let mut held = held.resolved();
+    // The title is a label: a case written before sweeps titled their cases is the same case.
+    held.title.clone_from(&case.scenario.title);
     if held == case.scenario {
         let revision = summary_revision(dir);
         return Ok(if revision == Some(crate::PHYSICS_REVISION) {

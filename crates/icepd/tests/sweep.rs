@@ -94,7 +94,12 @@ structure.speed_m_per_s = [1, 2.5]
     assert_eq!(c.scenario.structure.speed_m_per_s, Some(1.0)); // integer 1 read as a float
     assert_eq!(c.scenario.run.duration_s, 0.1); // quoted dotted key in [set]
     assert_eq!(c.scenario.ice.thickness_m, 0.6); // from the base
-                                                 // Compressive strength held: s0c = σc / E; the tensile stretch keeps its default.
+                                                 // Titled by the sweep (its file name here) and the case, not by the base.
+    assert_eq!(
+        c.scenario.title,
+        "ok: youngs_modulus_pa=2.65e9,speed_m_per_s=1"
+    );
+    // Compressive strength held: s0c = σc / E; the tensile stretch keeps its default.
     assert_eq!(c.scenario.ice.s0_compression(), 5.3e6 / 2.65e9);
     assert_eq!(s.cases[0].scenario.ice.s0_compression(), 5.3e6 / 1.8e9);
     assert_eq!(c.scenario.ice.s0_tension(), 0.000625);
