@@ -10,6 +10,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
 
 /// The demo scenario, built into the binary so `icepd run` works from anywhere.
 pub const DEMO_TOML: &str = include_str!("../../../scenarios/demo.toml");
@@ -139,16 +140,39 @@ fn shown_name(path: Option<&Path>) -> String {
         .unwrap_or_else(|| "scenarios/demo.toml (built in)".into())
 }
 
+/// Whole-run wall time per step over the time of a step of the intact sheet before contact,
+/// as measured on the committed runs (docs/performance.md, "Estimated wall time"): 0.85–1.1
+/// with icepd's full model, where few particles break loose, up to 2.0 as published, where the
+/// bow pulverises a channel and the contact search has many free particles. The estimate is
+/// the middle, the range is printed with it.
+const WHOLE_RUN_FACTOR: [f64; 3] = [0.85, 1.3, 2.0];
+
+/// Wall time of one step of `sim` on this machine and thread count (s), with the structure
+/// still clear of the ice: the mean over at least 0.25 s and 10 steps (at most 1,000), after
+/// two untimed steps that build the contact lists.
+fn probe_step_s(sim: &mut Simulation) -> f64 {
+    sim.step();
+    sim.step();
+    let t = Instant::now();
+    let mut n = 0u32;
+    while n < 10 || (t.elapsed().as_secs_f64() < 0.25 && n < 1000) {
+        sim.step();
+        n += 1;
+    }
+    t.elapsed().as_secs_f64() / n as f64
+}
+
 pub fn check(a: &CheckArgs) -> Result<()> {
     let (s, _) = load_with(a.scenario.as_deref(), &a.set)?;
-    let sim = preflight(&s, &shown_name(a.scenario.as_deref()), a.force)?;
+    let mut sim = preflight(&s, &shown_name(a.scenario.as_deref()), a.force)?;
     let r = sim.resolved();
-    // Rough wall-time estimate from the measured kernel throughput on this machine class.
-    let est_s = r.steps as f64 * (r.bonds as f64 * 2.5e-9 + r.particles as f64 * 60e-9)
-        / rayon::current_num_threads() as f64;
+    let probe_s = probe_step_s(&mut sim);
+    let [lo_s, est_s, hi_s] = WHOLE_RUN_FACTOR.map(|f| r.steps as f64 * probe_s * f);
     if a.json {
         let mut v = serde_json::to_value(&r)?;
         v["estimated_wall_s"] = serde_json::json!(est_s);
+        v["estimated_wall_range_s"] = serde_json::json!([lo_s, hi_s]);
+        v["probe_ms_per_step"] = serde_json::json!(1e3 * probe_s);
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
         println!("scenario: {}", s.title);
@@ -171,10 +195,15 @@ pub fn check(a: &CheckArgs) -> Result<()> {
             r.dt_s, r.stable_dt_s, r.steps, s.run.duration_s
         );
         println!(
-            "memory estimate: {:.1} MB; estimated wall time: {:.0} s on {} threads",
+            "memory estimate: {:.1} MB; estimated wall time: {:.0} s on {} threads, {:.0}–{:.0} s ({:.3} ms/step measured now on the intact sheet; whole runs take {}–{}× that)",
             r.memory_estimate_bytes as f64 / 1e6,
             est_s,
-            rayon::current_num_threads()
+            rayon::current_num_threads(),
+            lo_s,
+            hi_s,
+            1e3 * probe_s,
+            WHOLE_RUN_FACTOR[0],
+            WHOLE_RUN_FACTOR[2]
         );
     }
     Ok(())
