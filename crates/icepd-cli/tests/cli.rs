@@ -465,10 +465,29 @@ fn shipped_sweeps_are_valid() {
         }
     }
     assert_eq!(
-        n, 6,
-        "the paper's five studies and Case II read with both strengths held"
+        n, 8,
+        "the paper's five studies, Case II read with both strengths held, and thickness and speed with the full model"
     );
     let load = |f: &str| icepd::sweep::Sweep::load(&root.join("sweeps").join(f)).unwrap();
+    // The full-model sweeps vary the same keys over the full model's base.
+    for (full, published) in [
+        ("icepd-5.2-thickness.toml", "paper-5.2-thickness.toml"),
+        ("icepd-5.3-speed.toml", "paper-5.3-speed.toml"),
+    ] {
+        let (f, p) = (load(full), load(published));
+        assert!(
+            f.base.ends_with("scenarios/icepd-5.1-level-ice.toml"),
+            "{full}"
+        );
+        assert_eq!(f.varied, p.varied, "{full}");
+        for (a, b) in f.cases.iter().zip(&p.cases) {
+            assert_eq!(a.name, b.name);
+            assert_eq!(a.scenario.ice.thickness_m, b.scenario.ice.thickness_m);
+            assert_eq!(a.scenario.structure.speed_kn, b.scenario.structure.speed_kn);
+            assert_eq!(a.scenario.run.duration_s, b.scenario.run.duration_s);
+            assert_eq!(a.scenario.contact.crushing_pressure_pa, 1.0e6, "{full}");
+        }
+    }
     // 4 layers through the thickness: dx = h/4.
     let t = load("paper-5.2-thickness.toml");
     let dx: Vec<f64> = t.cases.iter().map(|c| c.scenario.dx()).collect();
