@@ -748,7 +748,6 @@ pub fn load_checkpoint(dir: &Path, scenario: &Scenario) -> Result<Simulation, Si
     Ok(sim)
 }
 
-/// Reads `dir/checkpoint.bin` into a simulation freshly built from the same scenario.
 /// The step a run's checkpoint was written at, after checking the file is whole (length and
 /// CRC). The payload starts with the program version, the scenario, the time step and the step
 /// (see `write_checkpoint`).
@@ -761,6 +760,7 @@ pub fn checkpoint_step(path: &Path) -> Result<u64, CheckpointError> {
     d.u64()
 }
 
+/// Reads `dir/checkpoint.bin` into a simulation freshly built from the same scenario.
 fn read_checkpoint(dir: &Path, sim: &mut Simulation) -> Result<LoopState, SimError> {
     let path = dir.join(CHECKPOINT_FILE);
     let hash = sim.scenario.physics_hash();
