@@ -293,19 +293,10 @@ fn resume_scenario(a: &RunArgs, dir: &Path) -> Result<(Scenario, String, String)
     apply_overrides(a, &mut s)?;
     let (header, version, toml) = checkpoint::read_identity(&ckpt)
         .map_err(|e| input_error(format!("{}: {e}", ckpt.display())))?;
-    if header.scenario_hash != s.physics_hash() || toml != s.physics_toml() {
-        let diff = checkpoint::scenario_diff(&toml, &s.physics_toml());
+    if let Some(why) = sim::checkpoint_mismatch(header.scenario_hash, &toml, &s) {
         return Err(input_error(format!(
-            "{}: the scenario differs from the checkpoint's (written by icepd {version}), so the run cannot be resumed with it: {}",
-            path.display(),
-            if diff.is_empty() {
-                format!(
-                    "same scenario, but written by code of another physics revision (this build: {})",
-                    icepd::PHYSICS_REVISION
-                )
-            } else {
-                diff.join("; ")
-            }
+            "{}: the scenario differs from the checkpoint's (written by icepd {version}), so the run cannot be resumed with it: {why}",
+            path.display()
         )));
     }
     let name = dir

@@ -748,6 +748,24 @@ pub fn load_checkpoint(dir: &Path, scenario: &Scenario) -> Result<Simulation, Si
     Ok(sim)
 }
 
+/// Why a checkpoint written with scenario hash `hash` and (physics) scenario text `toml` is not
+/// one of `scenario`: the keys that differ, or another physics revision; None if it is.
+pub fn checkpoint_mismatch(hash: u64, toml: &str, scenario: &Scenario) -> Option<String> {
+    let given = scenario.physics_toml();
+    if hash == scenario.physics_hash() && toml == given {
+        return None;
+    }
+    let diff = checkpoint::scenario_diff(toml, &given);
+    Some(if diff.is_empty() {
+        format!(
+            "same scenario, but written by code of another physics revision (this build: {})",
+            crate::PHYSICS_REVISION
+        )
+    } else {
+        diff.join("; ")
+    })
+}
+
 /// The step a run's checkpoint was written at, after checking the file is whole (length and
 /// CRC). The payload starts with the program version, the scenario, the time step and the step
 /// (see `write_checkpoint`).
@@ -763,23 +781,12 @@ pub fn checkpoint_step(path: &Path) -> Result<u64, CheckpointError> {
 /// Reads `dir/checkpoint.bin` into a simulation freshly built from the same scenario.
 fn read_checkpoint(dir: &Path, sim: &mut Simulation) -> Result<LoopState, SimError> {
     let path = dir.join(CHECKPOINT_FILE);
-    let hash = sim.scenario.physics_hash();
-    let given = sim.scenario.physics_toml();
     let st = checkpoint::load(&path, |d, header| {
         let _version = d.str()?;
         let toml = d.str()?;
-        if header.scenario_hash != hash || toml != given {
-            let diff = checkpoint::scenario_diff(&toml, &given);
+        if let Some(why) = checkpoint_mismatch(header.scenario_hash, &toml, &sim.scenario) {
             return Err(CheckpointError::Mismatch(format!(
-                "the scenario has changed since the checkpoint ({})",
-                if diff.is_empty() {
-                    format!(
-                        "same scenario, but written by code of another physics revision (this build: {})",
-                        crate::PHYSICS_REVISION
-                    )
-                } else {
-                    diff.join("; ")
-                }
+                "the scenario has changed since the checkpoint ({why})"
             )));
         }
         let dt = d.f64()?;

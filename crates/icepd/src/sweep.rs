@@ -1298,8 +1298,7 @@ pub fn describe_revision(revision: Option<u32>) -> String {
 fn resumable_step(dir: &Path, case: &Case) -> Option<u64> {
     let path = dir.join(CHECKPOINT_FILE);
     let (header, _version, toml) = checkpoint::read_identity(&path).ok()?;
-    if header.scenario_hash != case.scenario.physics_hash() || toml != case.scenario.physics_toml()
-    {
+    if sim::checkpoint_mismatch(header.scenario_hash, &toml, &case.scenario).is_some() {
         return None;
     }
     sim::checkpoint_step(&path).ok()
