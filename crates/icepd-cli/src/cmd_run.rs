@@ -231,7 +231,6 @@ pub(crate) fn install_signal_handler() {
     });
 }
 
-/// The command line, with arguments that hold spaces quoted.
 /// Program, commit and command line for `run.json`.
 pub(crate) fn run_info() -> RunInfo {
     RunInfo {
@@ -241,6 +240,7 @@ pub(crate) fn run_info() -> RunInfo {
     }
 }
 
+/// The command line, with arguments that hold spaces quoted.
 pub(crate) fn command_line() -> String {
     std::env::args()
         .map(|a| {
