@@ -1,0 +1,571 @@
+//! Running a sweep: which cases are finished, resumable or missing, and running the rest.
+
+use super::*;
+
+/// How to run a sweep.
+#[derive(Clone, Debug)]
+pub struct RunOptions<'a> {
+    /// Cases run at once, each on its own pool of threads / jobs threads.
+    pub jobs: usize,
+    /// Run only these cases (by name); empty: all. The tables cover every finished case.
+    pub only: Vec<String>,
+    /// Accept a time step above the stable limit.
+    pub force: bool,
+    /// Take cases computed by code of another physics revision as finished (they are listed
+    /// in `sweep.md`); otherwise such a folder is an error, as results are never overwritten.
+    pub accept_stale: bool,
+    /// Program, commit and command line, for every case's `run.json`.
+    pub info: RunInfo,
+    /// When set (by a signal handler, say), the running cases write a checkpoint and stop, no
+    /// further case starts, and [`run`] returns [`SweepError::Interrupted`]; a rerun on the
+    /// same DIR resumes those cases from their checkpoints.
+    pub stop: Option<&'a AtomicBool>,
+}
+
+impl Default for RunOptions<'_> {
+    fn default() -> Self {
+        RunOptions {
+            jobs: 1,
+            only: Vec::new(),
+            force: false,
+            accept_stale: false,
+            info: RunInfo::default(),
+            stop: None,
+        }
+    }
+}
+
+/// What a sweep reports while it runs.
+pub enum Event<'a> {
+    /// Already finished on an earlier run of the same DIR.
+    Skipped {
+        case: &'a str,
+    },
+    Started {
+        case: &'a str,
+        index: usize,
+        total: usize,
+        threads: usize,
+    },
+    Progress {
+        case: &'a str,
+        progress: &'a RunProgress,
+    },
+    Finished {
+        case: &'a str,
+        mean_resistance_n: f64,
+        wall_s: f64,
+    },
+    /// An unfinished case found with a checkpoint of the same scenario: it continues from
+    /// there instead of starting over.
+    Resuming {
+        case: &'a str,
+        step: u64,
+    },
+    /// Stopped on request with a checkpoint at `step`.
+    Interrupted {
+        case: &'a str,
+        step: u64,
+        time_s: f64,
+    },
+    Failed {
+        case: &'a str,
+        error: String,
+    },
+}
+
+/// The results of one case, read back from its `summary.json`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CaseResult {
+    pub case: String,
+    /// Values of [`RESULT_COLUMNS`], in order (NaN where the run recorded none).
+    pub values: [f64; RESULT_COLUMNS.len()],
+    pub dx_m: f64,
+    pub particles: f64,
+    pub steps: f64,
+    pub critical_stretch_tension: f64,
+    pub critical_stretch_compression: f64,
+}
+
+impl CaseResult {
+    pub fn get(&self, quantity: &str) -> f64 {
+        RESULT_COLUMNS
+            .iter()
+            .position(|q| *q == quantity)
+            .map(|i| self.values[i])
+            .unwrap_or(f64::NAN)
+    }
+}
+
+/// Fields of `summary.json` a sweep reads; `null` (a NaN written by serde_json) reads as NaN.
+#[derive(serde::Deserialize)]
+struct SummaryFields {
+    mean_resistance_n: Option<f64>,
+    /// Absent from summaries written before it was recorded (session 10): NaN.
+    #[serde(default)]
+    mean_resistance_engaged_n: Option<f64>,
+    max_resistance_n: Option<f64>,
+    mean_vertical_n: Option<f64>,
+    max_vertical_n: Option<f64>,
+    load_period_s: Option<f64>,
+    lindqvist_resistance_n: Option<f64>,
+    wall_s: Option<f64>,
+    particles: Option<f64>,
+    steps: Option<f64>,
+}
+
+/// A fit over the finished cases.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FitResult {
+    pub spec: FitSpec,
+    pub fit: Option<LinearFit>,
+}
+
+/// What a sweep run did and found.
+#[derive(Clone, Debug)]
+pub struct Report {
+    /// Cases run now, and cases found finished from an earlier run.
+    pub ran: Vec<String>,
+    pub skipped: Vec<String>,
+    /// Cases without results (not selected by `only`, or failed).
+    pub missing: Vec<String>,
+    /// Results of every finished case, in case order.
+    pub results: Vec<CaseResult>,
+    pub fits: Vec<FitResult>,
+}
+
+/// What a case's folder holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CaseState {
+    Finished,
+    /// Results of this scenario computed by code of another physics revision (`None`: written
+    /// before `summary.json` recorded it): stale, taken as finished only when asked
+    /// ([`RunOptions::accept_stale`]).
+    OtherRevision {
+        revision: Option<u32>,
+    },
+    /// Started but not finished, with no usable checkpoint: redone from scratch.
+    Partial,
+    /// Started but not finished, with a checkpoint of this case's scenario at `step`.
+    Resumable {
+        step: u64,
+    },
+    Absent,
+}
+
+/// What a case to run starts from.
+#[derive(Clone, Copy, PartialEq)]
+enum Start {
+    Fresh,
+    /// Clear the folder a killed run left without a checkpoint, then start.
+    Clear,
+    /// Continue from the checkpoint.
+    Resume,
+}
+
+/// The physics revision `dir/summary.json` records (None if absent or unreadable).
+fn summary_revision(dir: &Path) -> Option<u32> {
+    #[derive(serde::Deserialize)]
+    struct Revision {
+        physics_revision: Option<u32>,
+    }
+    let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
+    serde_json::from_str::<Revision>(&text)
+        .ok()?
+        .physics_revision
+}
+
+/// "revision N", or what an unrecorded one means.
+pub fn describe_revision(revision: Option<u32>) -> String {
+    match revision {
+        Some(r) => format!("physics revision {r}"),
+        None => "no recorded physics revision (written before icepd recorded it)".into(),
+    }
+}
+
+/// The step of the checkpoint in `dir` if it was written for `case`'s scenario; None if there
+/// is none, or it is unreadable or of another scenario (the case then starts over).
+fn resumable_step(dir: &Path, case: &Case) -> Option<u64> {
+    let path = dir.join(CHECKPOINT_FILE);
+    let (header, _version, toml) = checkpoint::read_identity(&path).ok()?;
+    if sim::checkpoint_mismatch(header.scenario_hash, &toml, &case.scenario).is_some() {
+        return None;
+    }
+    sim::checkpoint_step(&path).ok()
+}
+
+/// Whether `dir` holds the finished results of `case`. A folder with results of a different
+/// scenario is an error: it is never overwritten.
+pub fn case_state(dir: &Path, case: &Case) -> Result<CaseState, SweepError> {
+    if !dir.exists() {
+        return Ok(CaseState::Absent);
+    }
+    if !dir.join("summary.json").exists() {
+        return Ok(match resumable_step(dir, case) {
+            Some(step) => CaseState::Resumable { step },
+            None => CaseState::Partial,
+        });
+    }
+    let held = std::fs::read_to_string(dir.join("scenario.resolved.toml"))
+        .ok()
+        .and_then(|t| Scenario::from_toml(&t).ok());
+    let Some(held) = held else {
+        return Err(input(format!(
+            "case {}: {} holds results (summary.json) but no readable scenario.resolved.toml, so it cannot be matched to the case; move it away or choose another --out",
+            case.name,
+            dir.display()
+        )));
+    };
+    let mut held = held.resolved();
+    // The title is a label: a case written before sweeps titled their cases is the same case.
+    held.title.clone_from(&case.scenario.title);
+    if held == case.scenario {
+        let revision = summary_revision(dir);
+        return Ok(if revision == Some(crate::PHYSICS_REVISION) {
+            CaseState::Finished
+        } else {
+            CaseState::OtherRevision { revision }
+        });
+    }
+    let diff = scenario_diff(&held, &case.scenario);
+    Err(input(format!(
+        "case {}: {} holds results of a different scenario ({}); results are never overwritten: choose another --out or move that folder away",
+        case.name,
+        dir.display(),
+        diff
+    )))
+}
+
+/// The key paths where two scenarios differ, as "key: old → new" (at most five).
+fn scenario_diff(old: &Scenario, new: &Scenario) -> String {
+    let flat = |s: &Scenario| {
+        let mut out = Vec::new();
+        if let Ok(Value::Table(t)) = Value::try_from(s) {
+            flatten("", &t, &mut out);
+        }
+        out
+    };
+    let (a, b) = (flat(old), flat(new));
+    let mut diffs = Vec::new();
+    for (k, v) in &b {
+        match a.iter().find(|(k2, _)| k2 == k) {
+            Some((_, v2)) if v2 == v => {}
+            Some((_, v2)) => diffs.push(format!("{k}: {} → {}", cell(v2), cell(v))),
+            None => diffs.push(format!("{k}: unset → {}", cell(v))),
+        }
+    }
+    for (k, v) in &a {
+        if !b.iter().any(|(k2, _)| k2 == k) {
+            diffs.push(format!("{k}: {} → unset", cell(v)));
+        }
+    }
+    let n = diffs.len();
+    diffs.truncate(5);
+    if n > 5 {
+        diffs.push(format!("… {} more", n - 5));
+    }
+    if diffs.is_empty() {
+        "differs".into()
+    } else {
+        diffs.join("; ")
+    }
+}
+
+/// Runs the sweep into `out`: checks every case (scenario, time step, existing results) before
+/// running any, runs the missing ones, and writes the tables, fits and plots.
+pub fn run(
+    sweep: &Sweep,
+    out: &Path,
+    opts: &RunOptions,
+    on: &(dyn Fn(Event<'_>) + Sync),
+) -> Result<Report, SweepError> {
+    let threads = rayon::current_num_threads();
+    if opts.jobs == 0 || opts.jobs > threads {
+        return Err(input(format!(
+            "--jobs {}: must be in 1..={threads} (each job needs a thread)",
+            opts.jobs
+        )));
+    }
+    for name in &opts.only {
+        if !sweep.cases.iter().any(|c| &c.name == name) {
+            return Err(input(format!(
+                "--case {name}: no such case; cases: {}",
+                sweep
+                    .cases
+                    .iter()
+                    .map(|c| c.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            )));
+        }
+    }
+    // Every case must set up (lattice, structure placement, time step) before any runs.
+    for c in &sweep.cases {
+        let sim =
+            Simulation::new(&c.scenario).map_err(|e| input(format!("case {}: {e}", c.name)))?;
+        if sim.dt > sim.stable_dt && !opts.force {
+            return Err(input(format!(
+                "case {}: run.dt_s = {:.4e}: above the stable limit {:.4e} s; lower it or pass --force",
+                c.name, sim.dt, sim.stable_dt
+            )));
+        }
+    }
+    let mut todo = Vec::new();
+    let mut skipped = Vec::new();
+    let mut resuming = Vec::new();
+    let mut stale = Vec::new();
+    for c in &sweep.cases {
+        let dir = Sweep::case_dir(out, c);
+        let selected = opts.only.is_empty() || opts.only.contains(&c.name);
+        match case_state(&dir, c)? {
+            CaseState::Finished => skipped.push(c.name.clone()),
+            CaseState::OtherRevision { revision } if opts.accept_stale => {
+                stale.push(format!("{} ({})", c.name, describe_revision(revision)));
+                skipped.push(c.name.clone())
+            }
+            CaseState::OtherRevision { revision } => {
+                return Err(input(format!(
+                    "case {}: {} holds results of this scenario from code with {}, and this build computes physics revision {}; results are never overwritten: choose another --out, move that folder away, or pass --accept-stale to tabulate them as they are",
+                    c.name,
+                    dir.display(),
+                    describe_revision(revision),
+                    crate::PHYSICS_REVISION
+                )))
+            }
+            CaseState::Partial if selected => todo.push((c, Start::Clear)),
+            CaseState::Resumable { step } if selected => {
+                resuming.push((c.name.clone(), step));
+                todo.push((c, Start::Resume))
+            }
+            CaseState::Absent if selected => todo.push((c, Start::Fresh)),
+            _ => {}
+        }
+    }
+    std::fs::create_dir_all(out.join("cases"))
+        .map_err(io_err(format!("creating {}", out.display())))?;
+    output::write_atomic(out.join("sweep.toml"), sweep.text.as_bytes()).map_err(io_err(
+        format!("writing {}", out.join("sweep.toml").display()),
+    ))?;
+    for name in &skipped {
+        on(Event::Skipped { case: name });
+    }
+    for (name, step) in &resuming {
+        on(Event::Resuming {
+            case: name,
+            step: *step,
+        });
+    }
+    // A folder without summary.json or a checkpoint of its case is what a killed run leaves:
+    // redo it from scratch, so no stale snapshot of it survives next to the new results.
+    for (c, start) in &todo {
+        if *start == Start::Clear {
+            let dir = Sweep::case_dir(out, c);
+            std::fs::remove_dir_all(&dir)
+                .map_err(io_err(format!("clearing the unfinished {}", dir.display())))?;
+        }
+    }
+
+    let total = todo.len();
+    let jobs = opts.jobs.min(total.max(1));
+    let failures: Mutex<Vec<String>> = Mutex::new(Vec::new());
+    let ran: Mutex<Vec<String>> = Mutex::new(Vec::new());
+    let interrupted: Mutex<Vec<String>> = Mutex::new(Vec::new());
+    let stopped = || opts.stop.is_some_and(|s| s.load(Ordering::SeqCst));
+    let run_one = |index: usize, case: &Case, start: Start| {
+        if stopped() {
+            return;
+        }
+        let dir = Sweep::case_dir(out, case);
+        on(Event::Started {
+            case: &case.name,
+            index,
+            total,
+            threads: rayon::current_num_threads(),
+        });
+        let run_opts = sim::RunOptions {
+            resume: start == Start::Resume,
+            stop: opts.stop,
+            info: opts.info.clone(),
+        };
+        let r = sim::run_with(&case.scenario, &dir, &run_opts, |p| {
+            on(Event::Progress {
+                case: &case.name,
+                progress: p,
+            })
+        });
+        match r {
+            Ok(RunOutcome::Completed(s)) => {
+                on(Event::Finished {
+                    case: &case.name,
+                    mean_resistance_n: s.mean_resistance_n,
+                    wall_s: s.wall_s,
+                });
+                lock(&ran).push(case.name.clone());
+            }
+            Ok(RunOutcome::Interrupted { step, time_s, .. }) => {
+                on(Event::Interrupted {
+                    case: &case.name,
+                    step,
+                    time_s,
+                });
+                lock(&interrupted).push(format!("{} (step {step})", case.name));
+            }
+            Err(e) => {
+                let msg = e.to_string();
+                on(Event::Failed {
+                    case: &case.name,
+                    error: msg.clone(),
+                });
+                lock(&failures).push(format!("{}: {msg}", case.name));
+            }
+        }
+    };
+    if jobs <= 1 {
+        for (i, (c, start)) in todo.iter().enumerate() {
+            run_one(i, c, *start);
+        }
+    } else {
+        // Each job gets its own pool, so the cases' parallel loops do not compete for one.
+        let per = (threads / jobs).max(1);
+        let next = AtomicUsize::new(0);
+        let pool_error: Mutex<Option<String>> = Mutex::new(None);
+        std::thread::scope(|sc| {
+            for _ in 0..jobs {
+                sc.spawn(|| {
+                    let pool = match rayon::ThreadPoolBuilder::new().num_threads(per).build() {
+                        Ok(p) => p,
+                        Err(e) => {
+                            *lock(&pool_error) = Some(e.to_string());
+                            return;
+                        }
+                    };
+                    loop {
+                        let i = next.fetch_add(1, Ordering::Relaxed);
+                        let Some((c, start)) = todo.get(i) else { break };
+                        pool.install(|| run_one(i, c, *start));
+                    }
+                });
+            }
+        });
+        let pool_error = lock(&pool_error).take();
+        if let Some(e) = pool_error {
+            return Err(SweepError::Threads(e));
+        }
+    }
+    let failed = std::mem::take(&mut *lock(&failures));
+    let mut ran = std::mem::take(&mut *lock(&ran));
+    ran.sort_by_key(|n| sweep.cases.iter().position(|c| &c.name == n));
+
+    let mut results = Vec::new();
+    let mut missing = Vec::new();
+    for c in &sweep.cases {
+        let dir = Sweep::case_dir(out, c);
+        if dir.join("summary.json").exists() {
+            results.push(read_result(&dir, c)?);
+        } else {
+            missing.push(c.name.clone());
+        }
+    }
+    let fits = compute_fits(sweep, &results);
+    write_tables(sweep, out, &results, &fits, &missing, &stale)?;
+    write_plots(sweep, out, &results, &fits)?;
+    let interrupted = std::mem::take(&mut *lock(&interrupted));
+    if stopped() {
+        let not_started = todo
+            .iter()
+            .map(|(c, _)| &c.name)
+            .filter(|n| {
+                !ran.contains(n)
+                    && !interrupted.iter().any(|i| i.starts_with(&format!("{n} (")))
+                    && !failed.iter().any(|f| f.starts_with(&format!("{n}: ")))
+            })
+            .cloned()
+            .collect();
+        return Err(SweepError::Interrupted {
+            interrupted,
+            not_started,
+        });
+    }
+    if !failed.is_empty() {
+        return Err(SweepError::Failed {
+            failed,
+            total: sweep.cases.len(),
+        });
+    }
+    Ok(Report {
+        ran,
+        skipped,
+        missing,
+        results,
+        fits,
+    })
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    // A panicking case thread must not hide the other cases' results.
+    m.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+fn read_result(dir: &Path, case: &Case) -> Result<CaseResult, SweepError> {
+    let path = dir.join("summary.json");
+    let text =
+        std::fs::read_to_string(&path).map_err(io_err(format!("reading {}", path.display())))?;
+    let s: SummaryFields = serde_json::from_str(&text)
+        .map_err(|e| input(format!("{}: not a run summary: {e}", path.display())))?;
+    let f = |v: Option<f64>| v.unwrap_or(f64::NAN);
+    Ok(CaseResult {
+        case: case.name.clone(),
+        values: [
+            f(s.mean_resistance_n),
+            f(s.mean_resistance_engaged_n),
+            f(s.max_resistance_n),
+            f(s.mean_vertical_n),
+            f(s.max_vertical_n),
+            f(s.load_period_s),
+            f(s.lindqvist_resistance_n),
+            // From the case's scenario, so that summaries written before it was recorded
+            // still tabulate it.
+            if sim::is_ship(&case.scenario) {
+                sim::riska_resistance(&case.scenario)
+            } else {
+                f64::NAN
+            },
+            f(s.wall_s),
+        ],
+        dx_m: case.scenario.dx(),
+        particles: f(s.particles),
+        steps: f(s.steps),
+        critical_stretch_tension: case.scenario.ice.s0_tension(),
+        critical_stretch_compression: case.scenario.ice.s0_compression(),
+    })
+}
+
+pub(super) fn case_of<'a>(sweep: &'a Sweep, r: &CaseResult) -> Option<&'a Case> {
+    sweep.cases.iter().find(|c| c.name == r.case)
+}
+
+pub(super) fn x_of(sweep: &Sweep, case: &Case, key: &str) -> Option<f64> {
+    let i = sweep.varied.iter().position(|k| k == key)?;
+    case.values.get(i)?.as_ref().and_then(as_f64)
+}
+
+fn compute_fits(sweep: &Sweep, results: &[CaseResult]) -> Vec<FitResult> {
+    sweep
+        .fits
+        .iter()
+        .map(|spec| {
+            let mut xs = Vec::new();
+            let mut ys = Vec::new();
+            for r in results {
+                if let Some(x) = case_of(sweep, r).and_then(|c| x_of(sweep, c, &spec.x)) {
+                    xs.push(x.powf(spec.x_power));
+                    ys.push(r.get(&spec.y));
+                }
+            }
+            FitResult {
+                spec: spec.clone(),
+                fit: linear_fit(&xs, &ys),
+            }
+        })
+        .collect()
+}

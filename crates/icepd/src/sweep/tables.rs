@@ -1,0 +1,333 @@
+//! The tables of a sweep: `sweep.csv`, `sweep.md`, `fit.csv`.
+
+use super::*;
+
+/// Extra columns after [`RESULT_COLUMNS`] in `sweep.csv`.
+const EXTRA_COLUMNS: [&str; 6] = [
+    "dx_m",
+    "particles",
+    "steps",
+    "critical_stretch_tension",
+    "critical_stretch_compression",
+    "case",
+];
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// The text of `sweep.csv`: a column per varied key (named by its path), the results, any
+/// reference values (`reference_<quantity>`), resolution and derived stretches, the case name.
+pub fn csv_text(sweep: &Sweep, results: &[CaseResult]) -> String {
+    let mut head: Vec<String> = sweep.varied.clone();
+    head.extend(RESULT_COLUMNS.iter().map(|s| s.to_string()));
+    head.extend(
+        sweep
+            .reference_quantities
+            .iter()
+            .map(|q| format!("reference_{q}")),
+    );
+    head.extend(EXTRA_COLUMNS.iter().map(|s| s.to_string()));
+    let mut out: String = head
+        .iter()
+        .map(|h| csv_field(h))
+        .collect::<Vec<_>>()
+        .join(",");
+    out.push('\n');
+    for r in results {
+        let Some(c) = case_of(sweep, r) else { continue };
+        let mut row: Vec<String> = c
+            .values
+            .iter()
+            .map(|v| v.as_ref().map(|v| csv_field(&cell(v))).unwrap_or_default())
+            .collect();
+        row.extend(r.values.iter().map(|v| num(*v)));
+        for q in &sweep.reference_quantities {
+            row.push(
+                c.reference
+                    .iter()
+                    .find(|(k, _)| k == q)
+                    .map(|(_, v)| num(*v))
+                    .unwrap_or_default(),
+            );
+        }
+        row.push(num(r.dx_m));
+        row.push(num(r.particles));
+        row.push(num(r.steps));
+        row.push(num(r.critical_stretch_tension));
+        row.push(num(r.critical_stretch_compression));
+        row.push(csv_field(&c.name));
+        out.push_str(&row.join(","));
+        out.push('\n');
+    }
+    out
+}
+
+/// A number for a Markdown table: whole units above 1000, else four significant digits.
+fn md_num(x: f64) -> String {
+    if !x.is_finite() {
+        return "—".into();
+    }
+    if x.abs() >= 1000.0 || (x.fract() == 0.0 && x.abs() < 1e15) {
+        format!("{x:.0}")
+    } else if x == 0.0 {
+        "0".into()
+    } else {
+        let d = (3 - x.abs().log10().floor() as i32).clamp(0, 12) as usize;
+        format!("{x:.d$}")
+    }
+}
+
+/// Six significant digits (fit coefficients; fit.csv has them in full).
+fn sig6(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x:.5e}")
+    } else {
+        "—".into()
+    }
+}
+
+/// Relative difference (a − b)/b in percent, signed.
+fn rel(a: f64, b: f64) -> String {
+    if a.is_finite() && b.is_finite() && b != 0.0 {
+        format!("{:+.1} %", 100.0 * (a - b) / b)
+    } else {
+        "—".into()
+    }
+}
+
+fn quantity_title(q: &str) -> &'static str {
+    match q {
+        "mean_resistance_n" => "mean resistance (N)",
+        "mean_resistance_engaged_n" => "engaged mean resistance (N)",
+        "max_resistance_n" => "max resistance (N)",
+        "mean_vertical_n" => "mean vertical (N)",
+        "max_vertical_n" => "max vertical (N)",
+        "load_period_s" => "load period (s)",
+        "lindqvist_resistance_n" => "Lindqvist (N)",
+        "riska_resistance_n" => "Riska (N)",
+        "wall_s" => "wall (s)",
+        _ => "",
+    }
+}
+
+/// The results `sweep.md` shows after the comparisons with the formulas and references.
+const MD_QUANTITIES: [&str; 5] = [
+    "mean_resistance_engaged_n",
+    "max_resistance_n",
+    "mean_vertical_n",
+    "max_vertical_n",
+    "load_period_s",
+];
+
+/// The text of `sweep.md`.
+pub fn md_text(
+    sweep: &Sweep,
+    results: &[CaseResult],
+    fits: &[FitResult],
+    missing: &[String],
+    stale: &[String],
+) -> String {
+    let mut s = format!("# {}\n\n", sweep.title);
+    s.push_str(&format!(
+        "Sweep `{}` on the base scenario `{}`: {} cases, {} finished.\n",
+        sweep.file.display(),
+        sweep.base.display(),
+        sweep.cases.len(),
+        results.len()
+    ));
+    if !sweep.unset.is_empty() {
+        s.push_str(&format!(
+            "Removed from the base: {}.\n",
+            sweep
+                .unset
+                .iter()
+                .map(|k| format!("`{k}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+    }
+    if !sweep.set.is_empty() {
+        s.push_str(&format!(
+            "Every case: {}.\n",
+            sweep
+                .set
+                .iter()
+                .map(|(k, v)| format!("`{k} = {}`", cell(v)))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+    }
+    s.push_str(
+        "\nResistance: the longitudinal ice load on the structure (−Fx); means over the icebreaking window (first contact to the end of the run), and the engaged mean once the whole waterline breadth is in the ice (first contact + the structure's waterline entrance length / speed; — for a run too short, or recorded before it was); Lindqvist without the submersion term; Riska (Finnish-Swedish Ice Class Rules) with `ship.bow_length_m` and `ship.parallel_length_m`. Relative differences are (icepd − other)/other.\n\n",
+    );
+    let mut head: Vec<String> = sweep.varied.iter().map(|k| format!("`{k}`")).collect();
+    head.push("mean resistance (N)".into());
+    head.push("Lindqvist (N)".into());
+    head.push("vs Lindqvist".into());
+    head.push("Riska (N)".into());
+    head.push("vs Riska".into());
+    for q in &sweep.reference_quantities {
+        let title = quantity_title(q);
+        head.push(format!("{}: {title}", sweep.reference_label));
+        let short = title.split(" (").next().unwrap_or(title);
+        head.push(format!("vs {}: {short}", sweep.reference_label));
+    }
+    for q in MD_QUANTITIES {
+        head.push(quantity_title(q).into());
+    }
+    head.extend(["dx (m)", "particles", "wall (s)", "case"].map(String::from));
+    s.push_str(&format!("| {} |\n", head.join(" | ")));
+    s.push_str(&format!("|{}\n", "---|".repeat(head.len())));
+    for r in results {
+        let Some(c) = case_of(sweep, r) else { continue };
+        let mut row: Vec<String> = c
+            .values
+            .iter()
+            .map(|v| v.as_ref().map(cell).unwrap_or_default())
+            .collect();
+        let mean = r.get("mean_resistance_n");
+        let lq = r.get("lindqvist_resistance_n");
+        row.push(md_num(mean));
+        row.push(md_num(lq));
+        row.push(rel(mean, lq));
+        let rk = r.get("riska_resistance_n");
+        row.push(md_num(rk));
+        row.push(rel(mean, rk));
+        for q in &sweep.reference_quantities {
+            let refv = c
+                .reference
+                .iter()
+                .find(|(k, _)| k == q)
+                .map(|(_, v)| *v)
+                .unwrap_or(f64::NAN);
+            row.push(md_num(refv));
+            row.push(rel(r.get(q), refv));
+        }
+        for q in MD_QUANTITIES {
+            row.push(md_num(r.get(q)));
+        }
+        row.push(md_num(r.dx_m));
+        row.push(md_num(r.particles));
+        row.push(format!("{:.1}", r.get("wall_s")));
+        row.push(c.name.clone());
+        s.push_str(&format!("| {} |\n", row.join(" | ")));
+    }
+    if !fits.is_empty() {
+        s.push_str("\n## Linear fits\n\n");
+        s.push_str("| fit | slope | intercept | R² | points | reference | reference slope | reference intercept |\n|---|---|---|---|---|---|---|---|\n");
+        for f in fits {
+            let x = if f.spec.x_power == 1.0 {
+                f.spec.x.clone()
+            } else {
+                format!("{}^{}", f.spec.x, num(f.spec.x_power))
+            };
+            let (a, b, r2, n) = match f.fit {
+                Some(l) => (
+                    sig6(l.slope),
+                    sig6(l.intercept),
+                    format!("{:.4}", l.r2),
+                    l.n.to_string(),
+                ),
+                None => (
+                    "—".into(),
+                    "—".into(),
+                    "—".into(),
+                    "fewer than 2 distinct x".into(),
+                ),
+            };
+            let (rl, ra, rb) = match f.spec.reference {
+                Some((ra, rb)) => (f.spec.reference_label.clone(), sig6(ra), sig6(rb)),
+                None => (String::new(), String::new(), String::new()),
+            };
+            s.push_str(&format!(
+                "| `{} = slope · {} + intercept` | {a} | {b} | {r2} | {n} | {rl} | {ra} | {rb} |\n",
+                f.spec.y, x
+            ));
+        }
+    }
+    if !stale.is_empty() {
+        s.push_str(&format!(
+            "\nComputed by code of another physics revision than this build's ({}), taken as they are (`--accept-stale`): {}.\n",
+            crate::PHYSICS_REVISION,
+            stale.join(", ")
+        ));
+    }
+    if !missing.is_empty() {
+        s.push_str(&format!(
+            "\nNot finished (no results yet): {}. Rerun the same command to finish them.\n",
+            missing.join(", ")
+        ));
+    }
+    if !results.is_empty() {
+        s.push_str("\n## Plots\n\n");
+        if sweep.plot_x.is_some() {
+            s.push_str("![mean load](plots/mean_load.png)\n\n");
+        }
+        s.push_str("![load histories](plots/load_histories.png)\n");
+    }
+    s
+}
+
+/// The text of `fit.csv`.
+pub fn fit_csv_text(fits: &[FitResult]) -> String {
+    let mut s =
+        String::from("y,x,x_power,n,slope,intercept,r2,reference_slope,reference_intercept\n");
+    for f in fits {
+        let (n, a, b, r2) = match f.fit {
+            Some(l) => (l.n.to_string(), num(l.slope), num(l.intercept), num(l.r2)),
+            None => ("0".into(), String::new(), String::new(), String::new()),
+        };
+        let (ra, rb) = match f.spec.reference {
+            Some((ra, rb)) => (num(ra), num(rb)),
+            None => (String::new(), String::new()),
+        };
+        s.push_str(&format!(
+            "{},{},{},{n},{a},{b},{r2},{ra},{rb}\n",
+            csv_field(&f.spec.y),
+            csv_field(&f.spec.x),
+            num(f.spec.x_power)
+        ));
+    }
+    s
+}
+
+pub(super) fn write_tables(
+    sweep: &Sweep,
+    out: &Path,
+    results: &[CaseResult],
+    fits: &[FitResult],
+    missing: &[String],
+    stale: &[String],
+) -> Result<(), SweepError> {
+    let w = |name: &str, text: String| {
+        output::write_atomic(out.join(name), text.as_bytes())
+            .map_err(io_err(format!("writing {}", out.join(name).display())))
+    };
+    w("sweep.csv", csv_text(sweep, results))?;
+    w("sweep.md", md_text(sweep, results, fits, missing, stale))?;
+    if !fits.is_empty() {
+        w("fit.csv", fit_csv_text(fits))?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn md_numbers_and_relative_differences() {
+        assert_eq!(md_num(315828.46), "315828");
+        assert_eq!(md_num(8.25), "8.250");
+        assert_eq!(md_num(675.0), "675");
+        assert_eq!(sig6(-0.000029611), "-2.96110e-5");
+        assert_eq!(md_num(f64::NAN), "—");
+        assert_eq!(rel(315828.46, 386801.37), "-18.3 %");
+        assert_eq!(rel(1.0, 0.0), "—");
+    }
+}
