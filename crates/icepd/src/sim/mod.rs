@@ -1,0 +1,459 @@
+//! A rigid structure sailing into a floating level-ice sheet (paper Sections 4–5): one
+//! `Simulation` with one `step()`, and a `run()` that writes the results of a scenario.
+
+use crate::analysis;
+use crate::bodies::{Geometry, RigidBody, Shape};
+use crate::bonds::{PdBody, Real};
+use crate::checkpoint::{self, CheckpointError, Decoder, Encoder};
+use crate::contact::{self, IceContact, StructureContact, StructureParticles};
+use crate::empirical::{lindqvist, riska, LindqvistInput, RiskaInput};
+use crate::forces;
+use crate::integrator::{self, Boundary, BoundaryGroups, MotionBound};
+use crate::lattice::Lattice;
+use crate::material::Pmb;
+use crate::output::{self, CsvWriter, FloatFormat, PvdWriter, VtuFrame};
+use crate::record::{RunInfo, RunRecord};
+use crate::scenario::{Edge, Scenario};
+use glam::DVec3;
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+mod pictures;
+mod resume;
+mod run;
+
+use pictures::*;
+pub use resume::*;
+pub use run::*;
+
+/// The state of a level-ice simulation.
+pub struct Simulation {
+    pub scenario: Scenario,
+    pub ice: PdBody,
+    pub bc: BoundaryGroups,
+    pub structure: RigidBody,
+    pub structure_particles: StructureParticles,
+    /// Per-particle distance bounds of the exact-surface contact (derived state).
+    pub structure_contact: StructureContact,
+    pub ice_contact: IceContact,
+    /// Reference positions of the ice particles (m).
+    pub xref: [Vec<Real>; 3],
+    /// Current positions (m), refreshed each step.
+    pub pos: [Vec<Real>; 3],
+    /// How far each block of particles has moved (a bound), for the contact searches' skips.
+    pub motion: MotionBound,
+    pub dt: f64,
+    pub stable_dt: f64,
+    pub step: u64,
+    pub time: f64,
+    /// Ice load on the structure from the last step (N), world axes.
+    pub load: [f64; 3],
+    /// Wall time spent in each part of the step (s), accumulated.
+    pub timings: StepTimings,
+    /// Broken-bond share per particle, for the water drag (None without drag).
+    pub exposure: Option<forces::Exposure>,
+    /// The intact sheet and its wet bottom faces, for the hydrostatic buoyancy (None with Eq. 9).
+    pub water_faces: Option<forces::WaterFaces>,
+}
+
+/// Accumulated wall time of the parts of a step (s).
+#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+pub struct StepTimings {
+    pub integrate_s: f64,
+    pub bonds_s: f64,
+    pub body_forces_s: f64,
+    pub structure_contact_s: f64,
+    pub ice_contact_s: f64,
+}
+
+/// What `Simulation::resolve` reports before running (used by `icepd check`).
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Resolved {
+    pub particles: usize,
+    pub lattice: [usize; 3],
+    pub dx_m: f64,
+    pub horizon_m: f64,
+    pub bonds: u64,
+    pub structure_particles: usize,
+    pub dt_s: f64,
+    pub stable_dt_s: f64,
+    pub steps: u64,
+    pub speed_m_per_s: f64,
+    pub memory_estimate_bytes: u64,
+    pub fixed_particles: usize,
+    pub structure_start_x_m: f64,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    #[error("{0}")]
+    Input(String),
+    #[error("output: {0}")]
+    Output(#[from] output::OutputError),
+    #[error("i/o: {0}")]
+    Io(#[from] std::io::Error),
+    #[error("checkpoint: {0}")]
+    Checkpoint(#[from] CheckpointError),
+    /// A numerical blow-up (boxed: it carries a full diagnostic).
+    #[error("{0}")]
+    BlowUp(Box<BlowUp>),
+}
+
+/// Diagnostic of a blow-up: when, where, which quantity, the likely cause, and what was kept.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("the run blew up at step {step} (t = {time:.6} s) at {particle}: {quantity}: {what}; likely cause: {cause}; {kept}")]
+pub struct BlowUp {
+    pub step: u64,
+    pub time: f64,
+    /// The particle (index, lattice coordinates, reference position) or "the structure load".
+    pub particle: String,
+    pub quantity: String,
+    pub what: String,
+    pub cause: String,
+    /// Which checkpoint was kept.
+    pub kept: String,
+}
+
+impl Simulation {
+    pub fn new(scenario: &Scenario) -> Result<Self, SimError> {
+        scenario
+            .validate()
+            .map_err(|e| SimError::Input(e.to_string()))?;
+        let s = scenario;
+        let dx = s.dx();
+        let [nx, ny, nz] = s.lattice_dims();
+        let draft = forces::floating_draft(s.ice.thickness_m, s.ice.density_kg_m3, &s.water);
+        let origin = [0.0, -0.5 * ny as f64 * dx, -draft];
+        let lattice = Lattice::new([nx, ny, nz], dx, origin);
+        let pmb = Pmb {
+            youngs_modulus: s.ice.youngs_modulus_pa,
+            density: s.ice.density_kg_m3,
+            s0_tension: s.ice.s0_tension(),
+            s0_compression: s.ice.s0_compression(),
+            horizon: s.ice.horizon_ratio * dx,
+        };
+        let mut ice = PdBody::new(
+            lattice.clone(),
+            pmb,
+            s.ice.partial_volume,
+            s.ice.surface_correction,
+        );
+        let n = lattice.len();
+        let mut bc = BoundaryGroups::free(n);
+        let b = s.ice.boundary_layers;
+        let edges = s.ice.fixed_edges.clone();
+        let l2 = lattice.clone();
+        bc.add(Boundary::Fixed, |i| {
+            let [ix, iy, _] = l2.coords(i);
+            edges.iter().any(|e| match e {
+                Edge::XMinus => ix < b,
+                Edge::XPlus => ix >= nx - b,
+                Edge::YMinus => iy < b,
+                Edge::YPlus => iy >= ny - b,
+            })
+        });
+        let mut xref = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+        for i in 0..n {
+            let p = lattice.position(i);
+            for k in 0..3 {
+                xref[k][i] = p[k] as Real;
+            }
+        }
+        let shape: Shape = s
+            .structure
+            .shape
+            .build()
+            .map_err(|e| SimError::Input(format!("structure.shape.{}", e)))?;
+        let speed = s.speed_m_per_s();
+        let spacing = s
+            .structure
+            .particle_spacing_m
+            .unwrap_or(crate::bodies::DEFAULT_SPACING_OVER_DX * dx);
+        let points = shape.surface_points(spacing);
+        let range = 2.0 * s.contact.radius_factor * dx;
+        // Each surface particle stands for a patch spacing² of a shell one dx thick, so the
+        // contact stiffness of the hull does not depend on the chosen spacing.
+        let normals: Vec<DVec3> = points.iter().map(|p| shape.outward_normal(*p)).collect();
+        let structure_particles =
+            StructureParticles::new(points, normals, spacing * spacing * dx, range);
+        // Place the structure so that its particles clear the ice box by start_gap + contact
+        // range: the foremost structure particle within the box's y–z extent (grown by the
+        // margin) sits that far behind the ice edge x = 0.
+        let ext = lattice.extent();
+        let box_min = DVec3::new(origin[0], origin[1], origin[2]);
+        let box_max = box_min + DVec3::new(ext[0], ext[1], ext[2]);
+        let margin = s.structure.start_gap_m + range;
+        let y0 = s.structure.track_offset_m;
+        let front = structure_particles
+            .points
+            .iter()
+            .filter(|q| {
+                q.y + y0 >= box_min.y - margin
+                    && q.y + y0 <= box_max.y + margin
+                    && q.z >= box_min.z - margin
+                    && q.z <= box_max.z + margin
+            })
+            .map(|q| q.x)
+            .fold(f64::NEG_INFINITY, f64::max);
+        if !front.is_finite() {
+            return Err(SimError::Input(
+                "structure: no part of it is at the height and across the width of the ice sheet, so it would never touch the ice".into(),
+            ));
+        }
+        let lo = box_min.x - margin - front;
+        let structure = RigidBody::new(shape, DVec3::new(lo, y0, 0.0), DVec3::new(speed, 0.0, 0.0));
+        // The placement above keeps the structure's particles clear of the ice; this checks the
+        // solid shape itself, so no scenario can start with the structure inside the ice.
+        if !structure.starts_clear_of(box_min, box_max, 0.0) {
+            return Err(SimError::Input(format!(
+                "structure: starts inside the ice (origin x = {lo:.3} m, ice edge x = {:.3} m); increase structure.start_gap_m",
+                box_min.x
+            )));
+        }
+        if s.contact.ice_ice {
+            // Broken nearest-neighbour bonds' contact in the bond kernel (where it is AVX-512).
+            ice.set_kernel_contact(Some(crate::bonds::KernelContact {
+                k_sh: s.contact.stiffness_factor * ice.micro_modulus * ice.lattice.volume(),
+                range: contact::ice_ice_range(&s.contact, dx, ice.pmb.s0_compression),
+            }));
+        }
+        let stiff = contact::contact_stiffness(ice.micro_modulus, dx, &s.contact);
+        let stable_dt = ice.stable_time_step(stiff);
+        let dt = s.run.dt_s.unwrap_or(s.run.safety * stable_dt);
+        // Extreme but individually valid inputs can still make the step degenerate; refuse a
+        // run that could not finish rather than loop for ever.
+        let steps = s.run.duration_s / dt;
+        if !(stable_dt.is_finite() && stable_dt > 0.0 && steps < 1e12) {
+            return Err(SimError::Input(format!(
+                "run: time step {dt:e} s (stable limit {stable_dt:e} s) gives {steps:e} steps for run.duration_s = {}: at most 10¹² steps",
+                s.run.duration_s
+            )));
+        }
+        let pos = xref.clone();
+        let exposure = (s.water.drag_coefficient > 0.0).then(|| forces::Exposure::new(&ice));
+        let water_faces = (s.water.buoyancy == forces::Buoyancy::Hydrostatic).then(|| {
+            let fixed = (0..n).filter(|&i| bc.group[i] != 0).collect();
+            forces::WaterFaces::new(&ice, fixed)
+        });
+        Ok(Simulation {
+            // Resolved, so scenario.resolved.toml records the critical stretches in use.
+            scenario: s.resolved(),
+            ice_contact: IceContact::new(n),
+            structure_contact: StructureContact::new(n),
+            ice,
+            bc,
+            structure,
+            structure_particles,
+            xref,
+            pos,
+            motion: MotionBound::new(n),
+            dt,
+            stable_dt,
+            step: 0,
+            time: 0.0,
+            load: [0.0; 3],
+            timings: StepTimings::default(),
+            exposure,
+            water_faces,
+        })
+    }
+
+    /// Steps between searches for the intact sheet (hydrostatic buoyancy).
+    fn sheet_every(&self) -> u64 {
+        ((self.scenario.water.sheet_interval_s / self.dt).round() as u64).max(1)
+    }
+
+    pub fn resolved(&self) -> Resolved {
+        let n = self.ice.len();
+        let steps = (self.scenario.run.duration_s / self.dt).ceil() as u64;
+        let bonds = self.ice.bond_count_initial();
+        let mem = memory_estimate(&self.scenario);
+        Resolved {
+            particles: n,
+            lattice: [
+                self.ice.lattice.nx,
+                self.ice.lattice.ny,
+                self.ice.lattice.nz,
+            ],
+            dx_m: self.ice.lattice.dx,
+            horizon_m: self.ice.pmb.horizon,
+            bonds,
+            structure_particles: self.structure_particles.points.len(),
+            dt_s: self.dt,
+            stable_dt_s: self.stable_dt,
+            steps,
+            speed_m_per_s: self.structure.velocity.x,
+            memory_estimate_bytes: mem,
+            fixed_particles: self.bc.group.iter().filter(|g| **g != 0).count(),
+            structure_start_x_m: self.structure.position.x,
+        }
+    }
+
+    /// One velocity-Verlet step of ice and structure; returns the ice load on the structure.
+    pub fn step(&mut self) -> [f64; 3] {
+        let dt = self.dt;
+        let t0 = Instant::now();
+        // The drift also writes the current positions x + u and the motion bound.
+        integrator::kick_drift_tracked(
+            &mut self.ice,
+            &self.bc,
+            dt,
+            &self.xref,
+            &mut self.pos,
+            &mut self.motion,
+        );
+        self.time += dt;
+        self.step += 1;
+        let t1 = Instant::now();
+        self.ice.compute_bond_forces();
+        let t2 = Instant::now();
+        let every = self.sheet_every();
+        if let Some(w) = &mut self.water_faces {
+            w.take_broken(&self.ice);
+            if self.step.is_multiple_of(every) {
+                w.find_sheet(&self.ice);
+            }
+        }
+        let w = &self.scenario.water;
+        forces::add_gravity_buoyancy(&mut self.ice, &self.xref[2], w, self.water_faces.as_ref());
+        if let Some(e) = &mut self.exposure {
+            e.update(&self.ice);
+            let w = &self.scenario.water;
+            forces::add_water_drag(&mut self.ice, &self.xref[2], w, &e.share, dt);
+        }
+        let t3 = Instant::now();
+        let (t4, t5) = self.contact_forces();
+        integrator::kick(&mut self.ice, &self.bc, dt);
+        let t6 = Instant::now();
+        let tm = &mut self.timings;
+        tm.integrate_s += (t1 - t0).as_secs_f64() + (t6 - t5).as_secs_f64();
+        tm.bonds_s += (t2 - t1).as_secs_f64();
+        tm.body_forces_s += (t3 - t2).as_secs_f64();
+        tm.structure_contact_s += (t4 - t3).as_secs_f64();
+        tm.ice_contact_s += (t5 - t4).as_secs_f64();
+        self.load
+    }
+
+    /// Adds the ice–ice and the structure–ice (Eq. 10–11, sets `self.load`) contact forces at
+    /// the current positions; returns the instants after each (structure, then ice–ice, as the
+    /// timings count them). Ice–ice first: the hull's rebound limit
+    /// (`contact.exit_speed_m_s`) counts every other force on a particle, so that ice pressed
+    /// against the hull by the rubble behind it is held by the full wall force.
+    pub fn contact_forces(&mut self) -> (Instant, Instant) {
+        let dt = self.dt;
+        let t_start = Instant::now();
+        if self.scenario.contact.ice_ice {
+            self.ice_contact.apply(
+                &mut self.ice,
+                &self.pos,
+                &self.scenario.contact,
+                Some(&self.motion),
+            );
+        }
+        let t_ice = Instant::now();
+        let origin = self.structure.origin_at(self.time);
+        self.load = self.structure_contact.apply(
+            &mut self.ice,
+            &self.pos,
+            Some(&self.motion),
+            &self.structure_particles,
+            Some(&self.structure.shape),
+            origin,
+            self.time,
+            self.structure.velocity.length(),
+            contact::Sliding {
+                velocity: self.structure.velocity,
+                dt,
+            },
+            &self.scenario.contact,
+        );
+        let t_end = Instant::now();
+        // (t4, t5) with t4 − t3 the structure's share and t5 − t4 the ice–ice share.
+        let structure = t_end - t_ice;
+        (t_start + structure, t_end)
+    }
+
+    /// Lindqvist's resistance for this scenario's ship, ice and speed (no submersion term);
+    /// None unless the structure is a ship bow.
+    pub fn lindqvist_resistance(&self) -> Option<f64> {
+        is_ship(&self.scenario).then(|| lindqvist_resistance(&self.scenario))
+    }
+}
+
+/// Estimated peak memory of a run of `s` (bytes), from the scenario alone, before anything is
+/// allocated (so a run too large for the machine is refused in a second, not after minutes of
+/// swapping): particle fields, bond bits, the structure, snapshot buffers and a fixed part for
+/// the program itself. Broken bonds add 8 bytes each as the run goes (not included).
+pub fn memory_estimate(s: &Scenario) -> u64 {
+    let n = s.particle_count();
+    let [nx, ny, nz] = s.lattice_dims();
+    let dx = s.dx();
+    let offsets = crate::lattice::Stencil::new(dx, s.ice.horizon_ratio * dx, s.ice.partial_volume)
+        .half
+        .len() as u64;
+    let real = std::mem::size_of::<Real>() as u64;
+    // Bond bits: one bit per (offset, particle), rows padded to whole 64-bit words.
+    let bond_bits = offsets
+        .saturating_mul(ny as u64 * nz as u64)
+        .saturating_mul(nx.div_ceil(64) as u64 * 8);
+    // Per particle: corr, u, v, force, xref, pos and the contact's built_at (7 × 3 Reals);
+    // damage flag, boundary group, cell-list entry and key (10 bytes); and the buffers of a
+    // snapshot (damage, fragment ids, f32 positions, displacements, velocities, the image
+    // coordinates and the f64 damage sums: about 100 bytes).
+    let per_particle = 21 * real + 10 + 100;
+    // Structure: body-frame points and normals (2 × 24 bytes) and its cell list.
+    let structure = (s.structure_particle_estimate().min(1e15) as u64).saturating_mul(56);
+    const PROGRAM: u64 = 64 << 20;
+    n.saturating_mul(per_particle)
+        .saturating_add(bond_bits)
+        .saturating_add(structure)
+        .saturating_add(PROGRAM)
+}
+
+/// Whether the structure is a ship bow: the ship formulas (Lindqvist, Riska) and the `[ship]`
+/// table apply only then.
+pub fn is_ship(s: &Scenario) -> bool {
+    matches!(s.structure.shape, crate::bodies::ShapeConfig::ShipBow(_))
+}
+
+/// Lindqvist's resistance for a scenario's ship, ice and speed (no submersion term), without
+/// building the lattice (sweeps draw the empirical curve between their cases).
+pub fn lindqvist_resistance(s: &Scenario) -> f64 {
+    let input = LindqvistInput {
+        length_m: s.ship.length_m,
+        breadth_m: s.ship.breadth_m,
+        draught_m: s.ship.draught_m,
+        stem_angle_deg: s.ship.stem_angle_deg,
+        waterline_angle_deg: s.ship.waterline_angle_deg,
+        thickness_m: s.ice.thickness_m,
+        speed_ms: s.speed_m_per_s(),
+        flexural_strength_pa: s.ship.flexural_strength_pa,
+        youngs_modulus_pa: s.ice.youngs_modulus_pa,
+        poisson: s.ship.poisson,
+        friction: s.ship.friction,
+        rho_ice: s.ice.density_kg_m3,
+        rho_water: s.water.density,
+        gravity: s.water.gravity,
+        with_submersion: false,
+        ..LindqvistInput::default()
+    };
+    lindqvist(&input).r_n
+}
+
+/// Riska's resistance for a scenario's ship (with its `bow_length_m`, default the bow
+/// structure's length, and `parallel_length_m`), ice thickness and speed.
+pub fn riska_resistance(s: &Scenario) -> f64 {
+    let input = RiskaInput {
+        length_m: s.ship.length_m,
+        breadth_m: s.ship.breadth_m,
+        draught_m: s.ship.draught_m,
+        bow_length_m: s.ship.bow_length(&s.structure),
+        parallel_length_m: s.ship.parallel_length(&s.structure),
+        stem_angle_deg: s.ship.stem_angle_deg,
+        thickness_m: s.ice.thickness_m,
+        speed_ms: s.speed_m_per_s(),
+    };
+    riska(&input).r_n
+}

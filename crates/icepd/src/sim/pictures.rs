@@ -1,0 +1,210 @@
+//! What a run draws: the load history plot and the snapshots (VTU frames, damage images, fragments).
+
+use super::*;
+
+pub(super) fn plot_loads(
+    dir: &Path,
+    ts: &[f64],
+    fx: &[f64],
+    fy: &[f64],
+    fz: &[f64],
+) -> Result<(), SimError> {
+    if ts.is_empty() {
+        return Ok(());
+    }
+    std::fs::create_dir_all(dir.join("plots"))?;
+    let mn = |v: &[f64]| v.iter().map(|x| x / 1e6).collect::<Vec<f64>>();
+    let plot = output::LinePlot {
+        title: "Ice load on the structure".into(),
+        x_label: "time (s)".into(),
+        y_label: "load (MN)".into(),
+        series: vec![
+            output::Series::new("Fx (longitudinal)", ts.to_vec(), mn(fx)),
+            output::Series::new("Fy (lateral)", ts.to_vec(), mn(fy)),
+            output::Series::new("Fz (vertical)", ts.to_vec(), mn(fz)),
+        ],
+        ..Default::default()
+    };
+    output::line_plot_png(dir.join("plots").join("ice_load.png"), &plot)?;
+    Ok(())
+}
+
+/// Writes a snapshot: VTU frames, damage images, fragment statistics. Returns the fragment count.
+pub(super) fn snapshot(
+    sim: &Simulation,
+    dir: &Path,
+    pvd_ice: &mut Option<PvdWriter>,
+    pvd_str: &mut Option<PvdWriter>,
+    frag_csv: &mut CsvWriter,
+) -> Result<usize, SimError> {
+    let n = sim.ice.len();
+    let damage = sim.ice.damage();
+    let (frag, sizes) = analysis::fragments(&sim.ice);
+    let mut bins = [0usize; 5];
+    for &s in &sizes {
+        let b = match s {
+            1 => 0,
+            2..=9 => 1,
+            10..=99 => 2,
+            100..=999 => 3,
+            _ => 4,
+        };
+        bins[b] += 1;
+    }
+    frag_csv.write_row(&[
+        sim.time,
+        sizes.len() as f64,
+        sizes.iter().copied().max().unwrap_or(0) as f64,
+        bins[0] as f64,
+        bins[1] as f64,
+        bins[2] as f64,
+        bins[3] as f64,
+        bins[4] as f64,
+    ])?;
+    let pos: Vec<[f32; 3]> = (0..n)
+        .map(|i| {
+            [
+                sim.pos[0][i] as f32,
+                sim.pos[1][i] as f32,
+                sim.pos[2][i] as f32,
+            ]
+        })
+        .collect();
+    if let Some(p) = pvd_ice {
+        let vec3 = |f: &crate::bonds::Field3| -> Vec<[f32; 3]> {
+            (0..n)
+                .map(|i| [f[0][i] as f32, f[1][i] as f32, f[2][i] as f32])
+                .collect()
+        };
+        let (disp, vel) = (vec3(&sim.ice.u), vec3(&sim.ice.v));
+        let frame = VtuFrame::new(&pos)
+            .with_scalar("damage", &damage[..])
+            .with_scalar("fragment", &frag[..])
+            .with_vector("displacement", &disp[..])
+            .with_vector("velocity", &vel[..]);
+        p.write_frame(sim.time, &frame)?;
+    }
+    let o = sim.structure.origin_at(sim.time);
+    let spts: Vec<[f32; 3]> = sim
+        .structure_particles
+        .points
+        .iter()
+        .map(|p| {
+            let w = *p + o;
+            [w.x as f32, w.y as f32, w.z as f32]
+        })
+        .collect();
+    if let Some(p) = pvd_str {
+        p.write_frame(sim.time, &VtuFrame::new(&spts))?;
+    }
+    if sim.scenario.run.images {
+        let xs: Vec<f32> = pos.iter().map(|p| p[0]).collect();
+        let ys: Vec<f32> = pos.iter().map(|p| p[1]).collect();
+        let zs: Vec<f32> = pos.iter().map(|p| p[2]).collect();
+        // Draw particles in order of height (top view) so the top surface is seen.
+        let outline_top = structure_outline(
+            &spts,
+            |p| (p[0], p[1]),
+            |p| p[2].abs() < 0.75 * sim.ice.lattice.dx as f32,
+        );
+        let ext = sim.ice.lattice.extent();
+        let org = sim.ice.lattice.origin;
+        let xr = (
+            (org[0] - 0.05 * ext[0]).min(o.x - 2.0) as f32,
+            (org[0] + 1.05 * ext[0]) as f32,
+        );
+        let top = output::FieldImage {
+            title: format!("Damage, top view, t = {:.2} s", sim.time),
+            xs: &xs,
+            ys: &ys,
+            values: &damage,
+            value_range: (0.0, 1.0),
+            colour_label: "damage φ".into(),
+            x_label: "x (m)".into(),
+            y_label: "y (m)".into(),
+            x_range: Some(xr),
+            y_range: Some((
+                (org[1] - 0.05 * ext[1]) as f32,
+                (org[1] + 1.05 * ext[1]) as f32,
+            )),
+            overlay: outline_top,
+            ..Default::default()
+        };
+        let tag = format!("{:08.3}", sim.time);
+        output::scatter_field_png(
+            dir.join("images").join(format!("damage_top_t{tag}.png")),
+            &top,
+        )?;
+        // Side view: the half of the sheet y < track, seen from −y.
+        let keep: Vec<usize> = (0..n)
+            .filter(|&i| ys[i] as f64 <= sim.structure.position.y)
+            .collect();
+        let sx: Vec<f32> = keep.iter().map(|&i| xs[i]).collect();
+        let sz: Vec<f32> = keep.iter().map(|&i| zs[i]).collect();
+        let sd: Vec<f32> = keep.iter().map(|&i| damage[i]).collect();
+        let outline_side = structure_outline(
+            &spts,
+            |p| (p[0], p[2]),
+            |p| (p[1] - o.y as f32).abs() < 0.75 * sim.ice.lattice.dx as f32,
+        );
+        let side = output::FieldImage {
+            title: format!(
+                "Damage, side view (centreline section and beyond), t = {:.2} s",
+                sim.time
+            ),
+            xs: &sx,
+            ys: &sz,
+            values: &sd,
+            value_range: (0.0, 1.0),
+            colour_label: "damage φ".into(),
+            x_label: "x (m)".into(),
+            y_label: "z (m)".into(),
+            x_range: Some(xr),
+            y_range: Some((-4.0, 2.0)),
+            overlay: outline_side,
+            ..Default::default()
+        };
+        output::scatter_field_png(
+            dir.join("images").join(format!("damage_side_t{tag}.png")),
+            &side,
+        )?;
+    }
+    Ok(sizes.len())
+}
+
+/// Outline of the structure in a view: for the points selected by `keep`, projected by `proj`,
+/// the extreme second coordinate in bins of the first, on both sides.
+fn structure_outline(
+    pts: &[[f32; 3]],
+    proj: impl Fn(&[f32; 3]) -> (f32, f32),
+    keep: impl Fn(&[f32; 3]) -> bool,
+) -> Vec<output::Polyline> {
+    let sel: Vec<(f32, f32)> = pts.iter().filter(|p| keep(p)).map(&proj).collect();
+    if sel.len() < 2 {
+        return vec![];
+    }
+    let (a0, a1) = sel.iter().fold((f32::MAX, f32::MIN), |(lo, hi), p| {
+        (lo.min(p.0), hi.max(p.0))
+    });
+    let bins = 60usize;
+    let w = ((a1 - a0) / bins as f32).max(1e-6);
+    let mut lo = vec![f32::MAX; bins + 1];
+    let mut hi = vec![f32::MIN; bins + 1];
+    for (a, b) in &sel {
+        let k = (((a - a0) / w) as usize).min(bins);
+        lo[k] = lo[k].min(*b);
+        hi[k] = hi[k].max(*b);
+    }
+    let mut upper = Vec::new();
+    let mut lower = Vec::new();
+    for k in 0..=bins {
+        if lo[k] <= hi[k] {
+            let a = a0 + (k as f32 + 0.5) * w;
+            upper.push((a, hi[k]));
+            lower.push((a, lo[k]));
+        }
+    }
+    lower.reverse();
+    upper.extend(lower);
+    vec![output::Polyline::closed(upper)]
+}

@@ -1,0 +1,578 @@
+//! Running a scenario: the time loop, its summary, and the checks for a blow-up.
+
+use super::*;
+
+/// Summary of a run (`summary.json`).
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct RunSummary {
+    pub title: String,
+    /// [`crate::PHYSICS_REVISION`] of the code that computed the run.
+    pub physics_revision: u32,
+    /// Mean longitudinal resistance (N) over the icebreaking window.
+    pub mean_resistance_n: f64,
+    pub max_resistance_n: f64,
+    pub mean_lateral_n: f64,
+    pub mean_vertical_n: f64,
+    pub max_vertical_n: f64,
+    /// Dominant period of the longitudinal load over the window (s).
+    pub load_period_s: f64,
+    /// Lindqvist's resistance for the `[ship]`, the ice and the speed (N); null unless the
+    /// structure is a ship bow.
+    pub lindqvist_resistance_n: Option<f64>,
+    /// Riska's resistance for the same ship, ice thickness and speed (N); null unless the
+    /// structure is a ship bow.
+    pub riska_resistance_n: Option<f64>,
+    /// The window [start, end] (s): from first contact (+ run.mean_window_start_s) to the end.
+    pub mean_window_s: [f64; 2],
+    pub mean_window: String,
+    /// Mean resistance once the whole waterline breadth is in the ice (N): over
+    /// `engaged_window_s`, continuous icebreaking as the empirical formulas assume. None when
+    /// the run ends before (fewer than 10 load samples in the window).
+    pub mean_resistance_engaged_n: Option<f64>,
+    /// Mean vertical load over `engaged_window_s` (N).
+    pub mean_vertical_engaged_n: Option<f64>,
+    /// [start, end] (s): from first contact plus the structure's waterline entrance length
+    /// over its speed (`bodies::Shape::waterline_entrance_m`) to the end of the run.
+    pub engaged_window_s: Option<[f64; 2]>,
+    pub particles: usize,
+    pub bonds: u64,
+    pub broken_bonds: u64,
+    pub fragments: usize,
+    pub structure_particles: usize,
+    pub steps: u64,
+    pub dt_s: f64,
+    pub wall_s: f64,
+    pub ms_per_step: f64,
+    pub threads: usize,
+    pub speed_m_per_s: f64,
+    /// Cell-list rebuilds of the ice–ice contact search.
+    pub contact_rebuilds: u64,
+    /// Wall time per part of the step (s).
+    pub timings: StepTimings,
+}
+
+/// Progress report to the caller.
+pub struct RunProgress {
+    pub step: u64,
+    pub steps: u64,
+    pub time_s: f64,
+    pub load_n: [f64; 3],
+    pub broken: u64,
+    pub wall_per_step_s: f64,
+    /// Kinetic energy of the ice (J) and its fastest particle.
+    pub kinetic_j: f64,
+    pub max_speed_m_per_s: f64,
+    pub fastest_particle: usize,
+    /// Step of the latest checkpoint, if any.
+    pub checkpoint_step: Option<u64>,
+    /// Wall time spent in each part of the step so far (whole run, across resumes).
+    pub timings: StepTimings,
+    /// Ice–ice contact: pairs in contact now, candidate pairs in the Verlet list, rebuilds so far.
+    pub ice_contact_pairs: usize,
+    pub ice_contact_candidates: usize,
+    pub ice_contact_rebuilds: u64,
+    /// Ice particles evaluated against the structure's surface at the last step.
+    pub structure_candidates: usize,
+}
+
+/// Name of the checkpoint file in a run directory.
+pub const CHECKPOINT_FILE: &str = "checkpoint.bin";
+
+/// Columns of `ice_load.csv`.
+const LOAD_COLUMNS: [&str; 7] = [
+    "t_s",
+    "fx_n",
+    "fy_n",
+    "fz_n",
+    "resistance_n",
+    "structure_x_m",
+    "broken_bonds",
+];
+
+/// Columns of `fragments.csv`.
+const FRAGMENT_COLUMNS: [&str; 8] = [
+    "t_s",
+    "fragments",
+    "largest",
+    "size_1",
+    "size_2_9",
+    "size_10_99",
+    "size_100_999",
+    "size_1000_plus",
+];
+
+/// How a run is driven beyond its scenario.
+#[derive(Default)]
+pub struct RunOptions<'a> {
+    /// Continue the run in `dir` from its checkpoint instead of starting afresh.
+    pub resume: bool,
+    /// When set (by a signal handler, say), the run writes a checkpoint before its next step
+    /// and returns [`RunOutcome::Interrupted`].
+    pub stop: Option<&'a AtomicBool>,
+    /// Program, commit and command line for `run.json`.
+    pub info: RunInfo,
+}
+
+/// How a run ended without error.
+#[derive(Debug)]
+pub enum RunOutcome {
+    Completed(Box<RunSummary>),
+    /// Stopped on request with a checkpoint at `step`.
+    Interrupted {
+        step: u64,
+        time_s: f64,
+        checkpoint: PathBuf,
+    },
+}
+
+/// Kinetic energy of the ice and its fastest particle, from a pass that also checks that every
+/// displacement, velocity and force is finite.
+struct Health {
+    kinetic_j: f64,
+    max_speed: f64,
+    fastest: usize,
+}
+
+/// Checks the state for a blow-up: a non-finite value anywhere, or kinetic energy beyond what
+/// the structure can have put in. The ice starts at rest in floating equilibrium, so its
+/// kinetic energy can only come from the work W of the structure (minus what bonds, damping
+/// and breaking dissipate); the bound 2 W + ½ M v² (the whole sheet moving at the structure's
+/// speed, at least 1 m/s) leaves room for the inexact contact work and is passed only by a run that is
+/// creating energy, i.e. an unstable one.
+fn check_health(sim: &Simulation, work_in: f64) -> Result<Health, SimError> {
+    let n = sim.ice.len();
+    let fields = [
+        ("displacement", &sim.ice.u),
+        ("velocity", &sim.ice.v),
+        ("force density", &sim.ice.force),
+    ];
+    for (name, f) in fields {
+        for k in 0..3 {
+            if let Some(i) = f[k].iter().position(|x| !x.is_finite()) {
+                return Err(blow_up(
+                    sim,
+                    Some(i),
+                    format!("{name} {}", ["x", "y", "z"][k]),
+                    format!("{name} is {}", f[k][i]),
+                ));
+            }
+        }
+    }
+    let m = sim.ice.pmb.density * sim.ice.lattice.volume();
+    let (mut ke, mut vmax2, mut fastest) = (0.0f64, 0.0f64, 0usize);
+    for i in 0..n {
+        let v2: f64 = (0..3).map(|k| (sim.ice.v[k][i] as f64).powi(2)).sum();
+        ke += 0.5 * m * v2;
+        if v2 > vmax2 {
+            vmax2 = v2;
+            fastest = i;
+        }
+    }
+    // v: the structure's speed, at least 1 m/s, so that a slow structure's run is not
+    // stopped by the small motions of settling or falling fragments.
+    let vs = sim.structure.velocity.length().max(1.0);
+    let bound = 2.0 * work_in.max(0.0) + 0.5 * m * n as f64 * vs * vs;
+    if ke.is_nan() || ke > bound {
+        return Err(blow_up(
+            sim,
+            Some(fastest),
+            "kinetic energy".into(),
+            format!(
+                "runaway kinetic energy {ke:.4e} J, above 2 W + ½ M v² = {bound:.4e} J \
+                 (work of the structure W = {work_in:.4e} J, M the ice mass, v = max(speed, 1 m/s)); fastest particle at {:.4e} m/s",
+                vmax2.sqrt()
+            ),
+        ));
+    }
+    Ok(Health {
+        kinetic_j: ke,
+        max_speed: vmax2.sqrt(),
+        fastest,
+    })
+}
+
+fn blow_up(sim: &Simulation, particle: Option<usize>, quantity: String, what: String) -> SimError {
+    let at = particle.map(|i| {
+        let [ix, iy, iz] = sim.ice.lattice.coords(i);
+        format!(
+            "particle {i} (lattice {ix}, {iy}, {iz}; reference x = {:.3}, y = {:.3}, z = {:.3} m)",
+            sim.xref[0][i], sim.xref[1][i], sim.xref[2][i]
+        )
+    });
+    let ratio = sim.dt / sim.stable_dt;
+    let cause = if ratio > 1.0 {
+        format!(
+            "the time step dt = {:.4e} s is {ratio:.2}× the stable limit {:.4e} s (accepted with --force): lower run.dt_s",
+            sim.dt, sim.stable_dt
+        )
+    } else {
+        format!(
+            "the time step dt = {:.4e} s ({:.0}% of the stable limit {:.4e} s) may still be too large for the contact: lower run.safety, run.dt_s or contact.stiffness_factor",
+            sim.dt,
+            100.0 * ratio,
+            sim.stable_dt
+        )
+    };
+    SimError::BlowUp(Box::new(BlowUp {
+        step: sim.step,
+        time: sim.time,
+        particle: at.unwrap_or_else(|| "the structure load".into()),
+        quantity,
+        what,
+        cause,
+        kept: String::new(),
+    }))
+}
+
+/// Runs a scenario and writes its results into `dir` (see [`run_with`]).
+pub fn run(
+    scenario: &Scenario,
+    dir: &Path,
+    progress: impl FnMut(&RunProgress),
+) -> Result<RunSummary, SimError> {
+    match run_with(scenario, dir, &RunOptions::default(), progress)? {
+        RunOutcome::Completed(s) => Ok(*s),
+        RunOutcome::Interrupted { step, .. } => Err(SimError::Input(format!(
+            "run stopped at step {step} without a stop request"
+        ))),
+    }
+}
+
+/// Runs (or with `opts.resume` continues) a scenario and writes its results into `dir`:
+/// `ice_load.csv`, `summary.json`, `fragments.csv`, `plots/ice_load.png`,
+/// `images/damage_{top,side}_t*.png`, `vtk/ice.pvd`, `vtk/structure.pvd`,
+/// `scenario.resolved.toml`, `run.json`, and while it runs `checkpoint.bin`.
+///
+/// Crash safety: the CSV files get whole rows as they go, the `.pvd` collections and every
+/// other file are replaced atomically, and the checkpoint is written atomically every
+/// `run.checkpoint_every_steps` steps and/or `run.checkpoint_every_min` minutes and when
+/// `opts.stop` is set. On a blow-up the run stops with [`SimError::BlowUp`] and the last
+/// checkpoint (taken from a state that passed the same checks) is kept. The checkpoint is
+/// removed when the run completes.
+pub fn run_with(
+    scenario: &Scenario,
+    dir: &Path,
+    opts: &RunOptions<'_>,
+    mut progress: impl FnMut(&RunProgress),
+) -> Result<RunOutcome, SimError> {
+    let wall = Instant::now();
+    let mut sim = Simulation::new(scenario)?;
+    let res = sim.resolved();
+    std::fs::create_dir_all(dir)?;
+    let run = sim.scenario.run.clone();
+    let vtk_dir = dir.join("vtk");
+    let ckpt_path = dir.join(CHECKPOINT_FILE);
+    let (mut st, mut csv, mut frag_csv, mut pvd_ice, mut pvd_str, previous) = if opts.resume {
+        if !ckpt_path.is_file() {
+            return Err(SimError::Input(format!(
+                "{}: no checkpoint to resume from",
+                ckpt_path.display()
+            )));
+        }
+        let st = read_checkpoint(dir, &mut sim)?;
+        let csv = CsvWriter::resume(
+            dir.join("ice_load.csv"),
+            &LOAD_COLUMNS,
+            st.load_rows,
+            FloatFormat::default(),
+        )?;
+        let frag = CsvWriter::resume(
+            dir.join("fragments.csv"),
+            &FRAGMENT_COLUMNS,
+            st.fragment_rows,
+            FloatFormat::default(),
+        )?;
+        let pi = if run.vtk {
+            Some(PvdWriter::resume(&vtk_dir, "ice", st.pvd_ice.clone())?)
+        } else {
+            None
+        };
+        let ps = if run.vtk {
+            Some(PvdWriter::resume(
+                &vtk_dir,
+                "structure",
+                st.pvd_structure.clone(),
+            )?)
+        } else {
+            None
+        };
+        (st, csv, frag, pi, ps, RunRecord::read(dir))
+    } else {
+        // A fresh run (possibly over an old one with --overwrite): an old checkpoint or summary
+        // would describe another run.
+        for stale in [CHECKPOINT_FILE, "summary.json"] {
+            match std::fs::remove_file(dir.join(stale)) {
+                Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(e.into()),
+                _ => {}
+            }
+        }
+        let pi = if run.vtk {
+            Some(PvdWriter::create(&vtk_dir, "ice")?)
+        } else {
+            None
+        };
+        let ps = if run.vtk {
+            Some(PvdWriter::create(&vtk_dir, "structure")?)
+        } else {
+            None
+        };
+        (
+            LoopState::new(&run),
+            CsvWriter::create(dir.join("ice_load.csv"), &LOAD_COLUMNS)?,
+            CsvWriter::create(dir.join("fragments.csv"), &FRAGMENT_COLUMNS)?,
+            pi,
+            ps,
+            None,
+        )
+    };
+    output::write_atomic(
+        dir.join("scenario.resolved.toml"),
+        sim.scenario.resolved_toml().as_bytes(),
+    )?;
+    if run.images {
+        std::fs::create_dir_all(dir.join("images"))?;
+    }
+    let mut record = RunRecord::begin(&opts.info, sim.scenario.physics_hash(), sim.step, previous);
+    record.write(dir)?;
+    let steps = res.steps;
+    let start_step = sim.step;
+    let t0 = Instant::now();
+    let every_steps = run.checkpoint_every_steps;
+    let every_time = (run.checkpoint_every_min > 0.0)
+        .then(|| Duration::from_secs_f64(run.checkpoint_every_min * 60.0));
+    let mut last_checkpoint = Instant::now();
+    let mut checkpoint_step: Option<u64> = opts.resume.then_some(sim.step);
+    let vs = sim.structure.velocity;
+    let outcome: Result<Option<RunOutcome>, SimError> = (|| {
+        loop {
+            let at_interval = run.snapshot_interval_s > 0.0 && sim.time >= st.next_snapshot - 1e-12;
+            let at_listed = st
+                .extra_times
+                .first()
+                .is_some_and(|t| sim.time >= t - 1e-12);
+            if at_interval || at_listed {
+                st.last_fragments =
+                    snapshot(&sim, dir, &mut pvd_ice, &mut pvd_str, &mut frag_csv)? as u64;
+                while run.snapshot_interval_s > 0.0 && st.next_snapshot <= sim.time + 1e-12 {
+                    st.next_snapshot += run.snapshot_interval_s;
+                }
+                while st
+                    .extra_times
+                    .first()
+                    .is_some_and(|t| sim.time >= t - 1e-12)
+                {
+                    st.extra_times.remove(0);
+                }
+            }
+            if sim.step >= steps {
+                return Ok(None);
+            }
+            let stop = opts.stop.is_some_and(|s| s.load(Ordering::SeqCst));
+            let due_steps = every_steps > 0 && sim.step > start_step && sim.step % every_steps == 0;
+            let due_time = every_time.is_some_and(|d| last_checkpoint.elapsed() >= d);
+            if stop || due_steps || due_time {
+                // Only a state that passes the blow-up checks becomes the checkpoint.
+                check_health(&sim, st.work_in)?;
+                st.load_rows = csv.rows();
+                st.fragment_rows = frag_csv.rows();
+                st.pvd_ice = pvd_ice
+                    .as_ref()
+                    .map(|p| p.frames().to_vec())
+                    .unwrap_or_default();
+                st.pvd_structure = pvd_str
+                    .as_ref()
+                    .map(|p| p.frames().to_vec())
+                    .unwrap_or_default();
+                let mut saved = st.clone();
+                saved.wall_before_s += wall.elapsed().as_secs_f64();
+                saved.loop_before_s += t0.elapsed().as_secs_f64();
+                // Rows and frames must be on disk before the checkpoint that counts them.
+                csv.sync()?;
+                frag_csv.sync()?;
+                write_checkpoint(dir, &sim, &saved)?;
+                checkpoint_step = Some(sim.step);
+                last_checkpoint = Instant::now();
+                if stop {
+                    return Ok(Some(RunOutcome::Interrupted {
+                        step: sim.step,
+                        time_s: sim.time,
+                        checkpoint: ckpt_path.clone(),
+                    }));
+                }
+            }
+            let f = sim.step();
+            if !(f[0].is_finite() && f[1].is_finite() && f[2].is_finite()) {
+                return Err(blow_up(
+                    &sim,
+                    None,
+                    "ice load".into(),
+                    format!("non-finite ice load ({}, {}, {}) N", f[0], f[1], f[2]),
+                ));
+            }
+            st.work_in -= (f[0] * vs.x + f[1] * vs.y + f[2] * vs.z) * sim.dt;
+            if st.first_contact.is_none() && (f[0] != 0.0 || f[1] != 0.0 || f[2] != 0.0) {
+                st.first_contact = Some(sim.time);
+            }
+            st.max_res = st.max_res.max(-f[0]);
+            st.max_vert = st.max_vert.max(f[2]);
+            for k in 0..3 {
+                st.acc[k] += f[k];
+            }
+            st.acc_n += 1;
+            let row_due = sim.step % run.load_every as u64 == 0 || sim.step == steps;
+            let log_due = sim.step % run.log_every as u64 == 0 || sim.step == steps;
+            let health = if row_due || log_due {
+                // Before the row is written, so the CSV never gets a row of a blown-up state.
+                Some(check_health(&sim, st.work_in)?)
+            } else {
+                None
+            };
+            if row_due {
+                let n = st.acc_n as f64;
+                let m = [st.acc[0] / n, st.acc[1] / n, st.acc[2] / n];
+                csv.write_row(&[
+                    sim.time,
+                    m[0],
+                    m[1],
+                    m[2],
+                    -m[0],
+                    sim.structure.origin_at(sim.time).x,
+                    sim.ice.bonds_broken() as f64,
+                ])?;
+                st.ts.push(sim.time);
+                st.fx.push(m[0]);
+                st.fy.push(m[1]);
+                st.fz.push(m[2]);
+                st.acc = [0.0; 3];
+                st.acc_n = 0;
+            }
+            if let (true, Some(h)) = (log_due, health) {
+                progress(&RunProgress {
+                    kinetic_j: h.kinetic_j,
+                    max_speed_m_per_s: h.max_speed,
+                    fastest_particle: h.fastest,
+                    checkpoint_step,
+                    step: sim.step,
+                    steps,
+                    time_s: sim.time,
+                    load_n: f,
+                    broken: sim.ice.bonds_broken(),
+                    wall_per_step_s: t0.elapsed().as_secs_f64()
+                        / (sim.step - start_step).max(1) as f64,
+                    timings: sim.timings,
+                    ice_contact_pairs: sim.ice_contact.pairs,
+                    ice_contact_candidates: sim.ice_contact.candidates(),
+                    ice_contact_rebuilds: sim.ice_contact.rebuilds,
+                    structure_candidates: sim.structure_contact.evaluated,
+                });
+            }
+        }
+    })();
+    let segment_wall = wall.elapsed().as_secs_f64();
+    match outcome {
+        Err(mut e) => {
+            let kept = match checkpoint_step {
+                Some(s) => format!(
+                    "the last good checkpoint (step {s}) is kept: {}",
+                    ckpt_path.display()
+                ),
+                None => "no checkpoint had been written yet".to_string(),
+            };
+            let status = if let SimError::BlowUp(b) = &mut e {
+                b.kept = kept;
+                "blew up"
+            } else {
+                "failed"
+            };
+            record.end(status, sim.step, segment_wall, Some(e.to_string()));
+            // The error is what matters; a record that cannot be written must not hide it.
+            let _ = record.write(dir);
+            Err(e)
+        }
+        Ok(Some(interrupted)) => {
+            record.end("interrupted", sim.step, segment_wall, None);
+            record.write(dir)?;
+            Ok(interrupted)
+        }
+        Ok(None) => {
+            csv.finish()?;
+            frag_csv.finish()?;
+            let summary = finish_summary(&sim, &res, &st, wall, t0);
+            plot_loads(dir, &st.ts, &st.fx, &st.fy, &st.fz)?;
+            let json = serde_json::to_string_pretty(&summary).expect("summary serialises");
+            output::write_atomic(dir.join("summary.json"), json.as_bytes())?;
+            // The results are final; the checkpoint is as large as the state, so it goes.
+            match std::fs::remove_file(&ckpt_path) {
+                Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(e.into()),
+                _ => {}
+            }
+            record.end("completed", sim.step, segment_wall, None);
+            record.write(dir)?;
+            Ok(RunOutcome::Completed(Box::new(summary)))
+        }
+    }
+}
+
+fn finish_summary(
+    sim: &Simulation,
+    res: &Resolved,
+    st: &LoopState,
+    wall: Instant,
+    t0: Instant,
+) -> RunSummary {
+    let run = &sim.scenario.run;
+    let w0 = st.first_contact.unwrap_or(sim.time) + run.mean_window_start_s;
+    let w1 = sim.time;
+    let res_series: Vec<f64> = st.fx.iter().map(|v| -v).collect();
+    let window: Vec<f64> = st
+        .ts
+        .iter()
+        .zip(&res_series)
+        .filter(|(t, _)| **t >= w0)
+        .map(|(_, v)| *v)
+        .collect();
+    let sample_dt = sim.dt * run.load_every as f64;
+    let engaged = engaged_window(sim, st.first_contact, &st.ts);
+    RunSummary {
+        title: sim.scenario.title.clone(),
+        physics_revision: crate::PHYSICS_REVISION,
+        mean_resistance_n: analysis::window_mean(&st.ts, &res_series, w0, w1),
+        max_resistance_n: st.max_res,
+        mean_lateral_n: analysis::window_mean(&st.ts, &st.fy, w0, w1),
+        mean_vertical_n: analysis::window_mean(&st.ts, &st.fz, w0, w1),
+        max_vertical_n: st.max_vert,
+        load_period_s: analysis::dominant_period(&window, sample_dt),
+        lindqvist_resistance_n: sim.lindqvist_resistance(),
+        riska_resistance_n: is_ship(&sim.scenario).then(|| riska_resistance(&sim.scenario)),
+        mean_window_s: [w0, w1],
+        mean_window: "from the first structure-ice contact to the end of the run".into(),
+        mean_resistance_engaged_n: engaged
+            .map(|[a, b]| analysis::window_mean(&st.ts, &res_series, a, b)),
+        mean_vertical_engaged_n: engaged.map(|[a, b]| analysis::window_mean(&st.ts, &st.fz, a, b)),
+        engaged_window_s: engaged,
+        particles: res.particles,
+        bonds: res.bonds,
+        broken_bonds: sim.ice.bonds_broken(),
+        fragments: st.last_fragments as usize,
+        structure_particles: res.structure_particles,
+        steps: sim.step,
+        dt_s: sim.dt,
+        wall_s: st.wall_before_s + wall.elapsed().as_secs_f64(),
+        ms_per_step: 1e3 * (st.loop_before_s + t0.elapsed().as_secs_f64()) / sim.step.max(1) as f64,
+        threads: rayon::current_num_threads(),
+        speed_m_per_s: sim.structure.velocity.x,
+        contact_rebuilds: sim.ice_contact.rebuilds,
+        timings: sim.timings,
+    }
+}
+
+/// The window in which the structure's whole waterline breadth is in the ice: from first
+/// contact plus the waterline entrance length over the speed to the end of the run; None
+/// without contact, speed, or 10 load samples in it.
+fn engaged_window(sim: &Simulation, first_contact: Option<f64>, ts: &[f64]) -> Option<[f64; 2]> {
+    let speed = sim.structure.velocity.length();
+    let t0 = first_contact? + sim.structure.shape.waterline_entrance_m() / speed;
+    let t1 = sim.time;
+    let samples = ts.iter().filter(|t| **t >= t0 && **t <= t1).count();
+    (speed > 0.0 && t0.is_finite() && samples >= 10).then_some([t0, t1])
+}
