@@ -191,6 +191,10 @@ pub fn check(a: &CheckArgs) -> Result<()> {
             r.structure_particles, r.structure_start_x_m, r.speed_m_per_s
         );
         println!(
+            "fixed edges: {}",
+            describe_clearance(&r.fixed_edge_clearance)
+        );
+        println!(
             "time step: {:.4e} s (stable limit {:.4e} s); {} steps for {} s",
             r.dt_s, r.stable_dt_s, r.steps, s.run.duration_s
         );
@@ -207,6 +211,28 @@ pub fn check(a: &CheckArgs) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// One line on how near the structure comes to the fixed edges.
+fn describe_clearance(c: &[icepd::sim::EdgeClearance]) -> String {
+    if c.is_empty() {
+        return "none".into();
+    }
+    c.iter()
+        .map(|e| {
+            let name = e.edge.name();
+            match e.reached_at_s {
+                Some(t) => {
+                    format!("{name}: the structure reaches its held particles at t = {t:.2} s")
+                }
+                None => format!(
+                    "{name}: {:.2} m from the structure at the nearest",
+                    e.clearance_m
+                ),
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
 }
 
 /// Set by SIGINT/SIGTERM/SIGHUP: the run checkpoints before its next step and exits.
@@ -351,6 +377,15 @@ pub fn run(a: &RunArgs) -> Result<()> {
             r.steps,
             r.memory_estimate_bytes as f64 / 1e6
         );
+        for e in &r.fixed_edge_clearance {
+            if let Some(t) = e.reached_at_s {
+                tracing::warn!(
+                    "the structure reaches the held particles of the fixed edge {} at t = {t:.2} s of {} s: the load from then on includes ice pressed against a boundary that does not give way",
+                    e.edge.name(),
+                    s.run.duration_s
+                );
+            }
+        }
     }
     if a.resume.is_none() {
         prepare_run_dir(&out, a.overwrite)?;

@@ -95,6 +95,18 @@ pub enum Edge {
     YPlus,
 }
 
+impl Edge {
+    /// The name in scenario files (`"x+"`, …).
+    pub fn name(self) -> &'static str {
+        match self {
+            Edge::XMinus => "x-",
+            Edge::XPlus => "x+",
+            Edge::YMinus => "y-",
+            Edge::YPlus => "y+",
+        }
+    }
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct IceConfig {

@@ -223,3 +223,48 @@ fn ship_formulas_apply_to_bows_only_with_the_bow_length() {
     let cyl = Scenario::from_toml(&cylinder_scenario(2.0, 1.0, 0.05)).unwrap();
     assert!(!icepd::sim::is_ship(&cyl));
 }
+
+#[test]
+fn fixed_edge_clearance_is_the_cylinders_distance_from_the_held_particles() {
+    use icepd::scenario::Edge;
+    // 6 × 6 m sheet, dx = 0.2 m (3 layers of 0.6 m), 3 held layers on x+, y−, y+: the
+    // innermost held particles' centres lie on x = 5.5 m and y = ±2.5 m. The cylinder
+    // (R = 0.8 m) sails along y = 0.
+    let (r, face) = (0.8, 5.5);
+    for (duration, reaches) in [(2.0, false), (8.0, true)] {
+        let s = Scenario::from_toml(&cylinder_scenario(1.0, duration, 0.1)).unwrap();
+        let sim = Simulation::new(&s).unwrap();
+        let x0 = sim.structure.position.x;
+        let c = sim.resolved().fixed_edge_clearance;
+        let edges: Vec<Edge> = c.iter().map(|e| e.edge).collect();
+        assert_eq!(edges, [Edge::XPlus, Edge::YMinus, Edge::YPlus]);
+        for side in &c[1..] {
+            // Nearest when the axis passes a particle column: 2.5 − R (sampled every dx, so
+            // within (dx/2)² / (2 · 2.5) = 0.002 m of it).
+            assert!((side.clearance_m - (2.5 - r)).abs() < 0.005, "{side:?}");
+            assert_eq!(side.reached_at_s, None, "{side:?}");
+        }
+        let far = &c[0];
+        // The face's nearest particles sit 0.1 m off the track: the surface first touches
+        // them when the axis is at face − √(R² − 0.1²).
+        let touch_t = (face - (r * r - 0.01f64).sqrt() - x0) / 1.0;
+        if reaches {
+            let t = far
+                .reached_at_s
+                .expect("the cylinder reaches the x+ layers");
+            // Sampled each dx of travel: within 0.2 s after the touch.
+            assert!(
+                t >= touch_t && t <= touch_t + 0.2 + 1e-9,
+                "{t} vs {touch_t}"
+            );
+            assert!(far.clearance_m < 0.0, "{far:?}");
+        } else {
+            assert_eq!(far.reached_at_s, None);
+            let end = x0 + duration;
+            assert!(
+                (far.clearance_m - ((face - end) - r)).abs() < 0.005,
+                "{far:?}"
+            );
+        }
+    }
+}

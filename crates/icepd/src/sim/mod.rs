@@ -84,6 +84,22 @@ pub struct Resolved {
     pub memory_estimate_bytes: u64,
     pub fixed_particles: usize,
     pub structure_start_x_m: f64,
+    /// How near the structure comes to each fixed edge zone (`ice.fixed_edges`).
+    pub fixed_edge_clearance: Vec<EdgeClearance>,
+}
+
+/// The gap between the structure and one fixed edge zone (the `ice.boundary_layers` held
+/// particles along an edge). Fixed ice does not give way, so a structure that comes near
+/// it meets a confined sheet (`docs/validation.md`, "The sheet's edges"), and one that
+/// reaches it meets a wall.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct EdgeClearance {
+    pub edge: Edge,
+    /// The least distance over the run from the structure's surface to the centres of the
+    /// zone's innermost particles (m); negative when the structure reaches into the zone.
+    pub clearance_m: f64,
+    /// When the structure first reaches a centre of those particles (s), if it does.
+    pub reached_at_s: Option<f64>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -288,7 +304,56 @@ impl Simulation {
             memory_estimate_bytes: mem,
             fixed_particles: self.bc.group.iter().filter(|g| **g != 0).count(),
             structure_start_x_m: self.structure.position.x,
+            fixed_edge_clearance: self.fixed_edge_clearance(),
         }
+    }
+
+    /// [`EdgeClearance`] of each fixed edge over the run: the structure's signed distance
+    /// from the particles of the zone's inner face (the first held layer), sampled each time
+    /// the structure has moved one dx.
+    fn fixed_edge_clearance(&self) -> Vec<EdgeClearance> {
+        let l = &self.ice.lattice;
+        let b = self.scenario.ice.boundary_layers;
+        let (nx, ny, nz) = (l.nx, l.ny, l.nz);
+        let duration = self.scenario.run.duration_s;
+        let travel = self.structure.velocity.length() * duration;
+        let samples = (travel / l.dx).ceil().clamp(1.0, 1e5) as usize;
+        let times: Vec<f64> = (0..=samples)
+            .map(|k| duration * k as f64 / samples as f64)
+            .collect();
+        let point = |ix: usize, iy: usize, iz: usize| DVec3::from(l.position(l.index(ix, iy, iz)));
+        self.scenario
+            .ice
+            .fixed_edges
+            .iter()
+            .map(|&edge| {
+                // The inner face of the zone: its particles, as (ix, iy) of each column.
+                let face: Vec<(usize, usize)> = match edge {
+                    Edge::XPlus => (0..ny).map(|iy| (nx - b, iy)).collect(),
+                    Edge::XMinus => (0..ny).map(|iy| (b - 1, iy)).collect(),
+                    Edge::YPlus => (0..nx).map(|ix| (ix, ny - b)).collect(),
+                    Edge::YMinus => (0..nx).map(|ix| (ix, b - 1)).collect(),
+                };
+                let gap_at = |t: f64| {
+                    face.iter()
+                        .flat_map(|&(ix, iy)| (0..nz).map(move |iz| (ix, iy, iz)))
+                        .map(|(ix, iy, iz)| self.structure.signed_distance_at(point(ix, iy, iz), t))
+                        .fold(f64::INFINITY, f64::min)
+                };
+                let gaps: Vec<f64> = times.iter().map(|&t| gap_at(t)).collect();
+                let clearance_m = gaps.iter().copied().fold(f64::INFINITY, f64::min);
+                let reached_at_s = times
+                    .iter()
+                    .zip(&gaps)
+                    .find(|(_, g)| **g <= 0.0)
+                    .map(|(t, _)| *t);
+                EdgeClearance {
+                    edge,
+                    clearance_m,
+                    reached_at_s,
+                }
+            })
+            .collect()
     }
 
     /// One velocity-Verlet step of ice and structure; returns the ice load on the structure.
