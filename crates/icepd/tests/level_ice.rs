@@ -267,4 +267,9 @@ fn fixed_edge_clearance_is_the_cylinders_distance_from_the_held_particles() {
             );
         }
     }
+    // No held layers: the listed edges hold nothing (and nothing is indexed out of range).
+    let toml =
+        cylinder_scenario(1.0, 2.0, 0.1).replace("layers = 3", "layers = 3\nboundary_layers = 0");
+    let sim = Simulation::new(&Scenario::from_toml(&toml).unwrap()).unwrap();
+    assert!(sim.resolved().fixed_edge_clearance.is_empty());
 }

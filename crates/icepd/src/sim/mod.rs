@@ -322,10 +322,13 @@ impl Simulation {
             .map(|k| duration * k as f64 / samples as f64)
             .collect();
         let point = |ix: usize, iy: usize, iz: usize| DVec3::from(l.position(l.index(ix, iy, iz)));
-        self.scenario
-            .ice
-            .fixed_edges
-            .iter()
+        // With no held layers a listed edge holds nothing.
+        let held = if b == 0 {
+            &[][..]
+        } else {
+            &self.scenario.ice.fixed_edges[..]
+        };
+        held.iter()
             .map(|&edge| {
                 // The inner face of the zone: its particles, as (ix, iy) of each column.
                 let face: Vec<(usize, usize)> = match edge {
