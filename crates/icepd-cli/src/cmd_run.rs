@@ -235,6 +235,18 @@ fn describe_clearance(c: &[icepd::sim::EdgeClearance]) -> String {
         .join("; ")
 }
 
+/// The fixed edges whose held particles the structure reaches, and when ("x+ at t = 20.00 s").
+pub(crate) fn fixed_edges_reached(c: &[icepd::sim::EdgeClearance]) -> Option<String> {
+    let reached: Vec<String> = c
+        .iter()
+        .filter_map(|e| {
+            e.reached_at_s
+                .map(|t| format!("{} at t = {t:.2} s", e.edge.name()))
+        })
+        .collect();
+    (!reached.is_empty()).then(|| reached.join(", "))
+}
+
 /// Set by SIGINT/SIGTERM/SIGHUP: the run checkpoints before its next step and exits.
 pub(crate) static STOP: AtomicBool = AtomicBool::new(false);
 
@@ -377,14 +389,11 @@ pub fn run(a: &RunArgs) -> Result<()> {
             r.steps,
             r.memory_estimate_bytes as f64 / 1e6
         );
-        for e in &r.fixed_edge_clearance {
-            if let Some(t) = e.reached_at_s {
-                tracing::warn!(
-                    "the structure reaches the held particles of the fixed edge {} at t = {t:.2} s of {} s: the load from then on includes ice pressed against a boundary that does not give way",
-                    e.edge.name(),
-                    s.run.duration_s
-                );
-            }
+        if let Some(reached) = fixed_edges_reached(&r.fixed_edge_clearance) {
+            tracing::warn!(
+                "the structure reaches the held particles of the fixed edge {reached} of {} s: the load from then on includes ice pressed against a boundary that does not give way",
+                s.run.duration_s
+            );
         }
     }
     if a.resume.is_none() {

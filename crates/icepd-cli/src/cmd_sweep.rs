@@ -216,8 +216,10 @@ fn check(sw: &Sweep, out: &Path, a: &SweepArgs) -> Result<()> {
             CaseState::Partial => "  [unfinished, no checkpoint: starts over]".to_string(),
             CaseState::Absent => String::new(),
         };
+        let edges = crate::cmd_run::fixed_edges_reached(&r.fixed_edge_clearance)
+            .map_or(String::new(), |e| format!(", reaches the fixed edge {e}"));
         println!(
-            "  {:<40} dx {:.4} m, {} particles, {} steps of {:.3e} s, s0t {:.6}, s0c {:.6}, Lindqvist {}{}",
+            "  {:<40} dx {:.4} m, {} particles, {} steps of {:.3e} s, s0t {:.6}, s0c {:.6}, Lindqvist {}{}{}",
             c.name,
             r.dx_m,
             r.particles,
@@ -227,6 +229,7 @@ fn check(sw: &Sweep, out: &Path, a: &SweepArgs) -> Result<()> {
             c.scenario.ice.s0_compression(),
             sim.lindqvist_resistance()
                 .map_or("— (not a ship)".into(), |l| format!("{l:.0} N")),
+            edges,
             state
         );
     }
