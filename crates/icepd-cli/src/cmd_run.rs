@@ -221,11 +221,16 @@ fn describe_clearance(c: &[icepd::sim::EdgeClearance]) -> String {
     c.iter()
         .map(|e| {
             let name = e.edge.name();
-            match e.reached_at_s {
-                Some(t) => {
-                    format!("{name}: the structure reaches its held particles at t = {t:.2} s")
-                }
-                None => format!(
+            let range = e.contact_range_m;
+            match (e.in_contact_at_s, e.reached_at_s) {
+                (Some(tc), Some(t)) => format!(
+                    "{name}: the structure presses on its held particles from t = {tc:.2} s (within the contact range, {range:.3} m) and reaches them at t = {t:.2} s"
+                ),
+                (Some(tc), None) => format!(
+                    "{name}: the structure presses on its held particles from t = {tc:.2} s ({:.3} m at the nearest, within the contact range, {range:.3} m)",
+                    e.clearance_m
+                ),
+                _ => format!(
                     "{name}: {:.2} m from the structure at the nearest",
                     e.clearance_m
                 ),
@@ -235,13 +240,14 @@ fn describe_clearance(c: &[icepd::sim::EdgeClearance]) -> String {
         .join("; ")
 }
 
-/// The fixed edges whose held particles the structure reaches, and when ("x+ at t = 20.00 s").
+/// The fixed edges whose held particles come within the structure's contact range, and
+/// from when ("x+ from t = 19.92 s").
 pub(crate) fn fixed_edges_reached(c: &[icepd::sim::EdgeClearance]) -> Option<String> {
     let reached: Vec<String> = c
         .iter()
         .filter_map(|e| {
-            e.reached_at_s
-                .map(|t| format!("{} at t = {t:.2} s", e.edge.name()))
+            e.in_contact_at_s
+                .map(|t| format!("{} from t = {t:.2} s", e.edge.name()))
         })
         .collect();
     (!reached.is_empty()).then(|| reached.join(", "))
@@ -391,7 +397,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
         );
         if let Some(reached) = fixed_edges_reached(&r.fixed_edge_clearance) {
             tracing::warn!(
-                "the structure reaches the held particles of the fixed edge {reached} of {} s: the load from then on includes ice pressed against a boundary that does not give way",
+                "the structure comes within contact range of the held particles of the fixed edge {reached} of {} s: the load from then on includes ice pressed against a boundary that does not give way",
                 s.run.duration_s
             );
         }

@@ -217,7 +217,9 @@ fn check(sw: &Sweep, out: &Path, a: &SweepArgs) -> Result<()> {
             CaseState::Absent => String::new(),
         };
         let edges = crate::cmd_run::fixed_edges_reached(&r.fixed_edge_clearance)
-            .map_or(String::new(), |e| format!(", reaches the fixed edge {e}"));
+            .map_or(String::new(), |e| {
+                format!(", presses on the fixed edge {e}")
+            });
         println!(
             "  {:<40} dx {:.4} m, {} particles, {} steps of {:.3e} s, s0t {:.6}, s0c {:.6}, Lindqvist {}{}{}",
             c.name,

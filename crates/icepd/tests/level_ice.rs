@@ -243,6 +243,7 @@ fn fixed_edge_clearance_is_the_cylinders_distance_from_the_held_particles() {
             // within (dx/2)² / (2 · 2.5) = 0.002 m of it).
             assert!((side.clearance_m - (2.5 - r)).abs() < 0.005, "{side:?}");
             assert_eq!(side.reached_at_s, None, "{side:?}");
+            assert_eq!(side.in_contact_at_s, None, "{side:?}");
         }
         let far = &c[0];
         // The face's nearest particles sit 0.1 m off the track: the surface first touches
@@ -258,8 +259,18 @@ fn fixed_edge_clearance_is_the_cylinders_distance_from_the_held_particles() {
                 "{t} vs {touch_t}"
             );
             assert!(far.clearance_m < 0.0, "{far:?}");
+            // Within the contact range R = dx = 0.2 m: the surface passes R from the nearest
+            // centres when the axis is at face − √((R + r)² − 0.1²), one sample or less before.
+            assert!((far.contact_range_m - 0.2).abs() < 1e-12, "{far:?}");
+            let range_t = (face - ((r + 0.2) * (r + 0.2) - 0.01f64).sqrt() - x0) / 1.0;
+            let tc = far.in_contact_at_s.expect("within the contact range first");
+            assert!(
+                tc >= range_t && tc <= range_t + 0.2 + 1e-9 && tc < t,
+                "{tc} vs {range_t}, reached {t}"
+            );
         } else {
             assert_eq!(far.reached_at_s, None);
+            assert_eq!(far.in_contact_at_s, None);
             let end = x0 + duration;
             assert!(
                 (far.clearance_m - ((face - end) - r)).abs() < 0.005,

@@ -100,6 +100,11 @@ pub struct EdgeClearance {
     pub clearance_m: f64,
     /// When the structure first reaches a centre of those particles (s), if it does.
     pub reached_at_s: Option<f64>,
+    /// The structure–ice contact range R = 2 r_sh (m): closer than this, the structure
+    /// pushes on the held particles.
+    pub contact_range_m: f64,
+    /// When the structure first comes within `contact_range_m` of them (s), if it does.
+    pub in_contact_at_s: Option<f64>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -322,6 +327,7 @@ impl Simulation {
             .map(|k| duration * k as f64 / samples as f64)
             .collect();
         let point = |ix: usize, iy: usize, iz: usize| DVec3::from(l.position(l.index(ix, iy, iz)));
+        let contact_range_m = 2.0 * self.scenario.contact.radius_factor * l.dx;
         // With no held layers a listed edge holds nothing.
         let held = if b == 0 {
             &[][..]
@@ -345,15 +351,19 @@ impl Simulation {
                 };
                 let gaps: Vec<f64> = times.iter().map(|&t| gap_at(t)).collect();
                 let clearance_m = gaps.iter().copied().fold(f64::INFINITY, f64::min);
-                let reached_at_s = times
-                    .iter()
-                    .zip(&gaps)
-                    .find(|(_, g)| **g <= 0.0)
-                    .map(|(t, _)| *t);
+                let first_within = |d: f64| {
+                    times
+                        .iter()
+                        .zip(&gaps)
+                        .find(|(_, g)| **g <= d)
+                        .map(|(t, _)| *t)
+                };
                 EdgeClearance {
                     edge,
                     clearance_m,
-                    reached_at_s,
+                    reached_at_s: first_within(0.0),
+                    contact_range_m,
+                    in_contact_at_s: first_within(contact_range_m),
                 }
             })
             .collect()
