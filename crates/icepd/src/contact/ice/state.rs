@@ -1,5 +1,5 @@
 //! Checkpoint (de)serialisation of the ice–ice contact search state. Its own child module, so
-//! the contact physics in `contact.rs` stays untouched.
+//! the contact physics in `contact/ice.rs` stays untouched.
 //!
 //! The Verlet list and the positions it was built at are written as they are, not rebuilt on
 //! resume: the next rebuild happens when a particle has moved half the skin since the last

@@ -1,0 +1,467 @@
+//! Structure–ice contact (Eq. 10 between the hull and the ice): the hull as particles or as
+//! an exact surface, the crushing cap, hull friction, and the per-block distance bounds that
+//! let most of the sheet skip the search.
+
+use super::{CellGrid, ContactParams, StructureModel, BLOCK_MARGIN};
+use crate::bonds::{PdBody, Real};
+use crate::integrator::{MotionBound, MOTION_BLOCK};
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// A rigid structure discretised as particles (body frame), with its static cell grid.
+///
+/// Each particle carries the hull's outward normal at its place, and pushes ice along it: a
+/// single layer of particles repelling along the pair vector would have no normal force on
+/// an ice particle lying in the layer, so ice driven hard enough would pass through the hull.
+/// Along the normal, the repulsion of a flat wall grows monotonically up to the wall.
+pub struct StructureParticles {
+    pub points: Vec<DVec3>,
+    /// Outward unit normal of the surface at each particle.
+    pub normals: Vec<DVec3>,
+    /// Volume attributed to each structure particle (m³): spacing² · dx, a patch of a shell one
+    /// ice lattice spacing thick.
+    pub volume: f64,
+    grid: CellGrid,
+    /// `grid.occupied_neighbourhood()`.
+    occupied: Vec<bool>,
+}
+
+impl StructureParticles {
+    pub fn new(points: Vec<DVec3>, normals: Vec<DVec3>, volume: f64, contact_range: f64) -> Self {
+        assert_eq!(
+            points.len(),
+            normals.len(),
+            "one normal per structure particle"
+        );
+        let grid = CellGrid::build(points.len(), |i| points[i].to_array(), contact_range, 4096);
+        let occupied = grid.occupied_neighbourhood();
+        StructureParticles {
+            points,
+            normals,
+            volume,
+            grid,
+            occupied,
+        }
+    }
+}
+
+/// Rigid motion of the structure during a step, for friction: its velocity and the step.
+#[derive(Clone, Copy, Debug)]
+pub struct Sliding {
+    pub velocity: DVec3,
+    pub dt: f64,
+}
+
+/// Adds the structure–ice contact force densities to `body.force` and returns the ice load on
+/// the structure (Eq. 11), F = Σ_k Σ_i f_sh(k, i) V_k V_i (N), summed in f64 in a fixed order.
+/// `pos` holds the ice particles' current positions; `origin` the structure's position.
+///
+/// With `params.friction` μ > 0, an ice particle sliding along the structure (tangential
+/// velocity v_t relative to it) also feels −μ|f_n| v_t/|v_t|, limited to ρ|v_t|/dt so that one
+/// step can stop the sliding but never reverse it (explicit Coulomb friction stays stable).
+///
+/// Always the surface-particle wall (no shape is given); `structure_ice_with` follows
+/// `params.structure_model`.
+pub fn structure_ice(
+    body: &mut PdBody,
+    pos: &[Vec<Real>; 3],
+    structure: &StructureParticles,
+    origin: DVec3,
+    sliding: Sliding,
+    params: &ContactParams,
+) -> [f64; 3] {
+    structure_ice_with(body, pos, structure, None, origin, sliding, params)
+}
+
+/// Wall force density (N/m³) of the exact surface on an ice particle at signed distance `d`,
+/// for c_sh, the ice spacing dx and the contact range R = 2 r_sh: the continuum limit of
+/// Σ_k c_sh (1 − r_k/R)·s²dx over a flat wall of particles at areal density 1/s²,
+/// c_sh·dx·2π ∫_d^R (1 − u/R) u du.
+pub fn surface_wall_force(c_sh: f64, dx: f64, range: f64, d: f64) -> f64 {
+    if d >= range {
+        return 0.0;
+    }
+    let d = d.max(0.0);
+    c_sh * dx
+        * 2.0
+        * std::f64::consts::PI
+        * (range * range / 6.0 - 0.5 * d * d + d * d * d / (3.0 * range))
+}
+
+/// [`structure_ice`] with the structure model of `params`: `shape` is needed for
+/// [`StructureModel::Surface`] (the surface particles then only cull which ice particles are
+/// near).
+pub fn structure_ice_with(
+    body: &mut PdBody,
+    pos: &[Vec<Real>; 3],
+    structure: &StructureParticles,
+    shape: Option<&crate::bodies::Shape>,
+    origin: DVec3,
+    sliding: Sliding,
+    params: &ContactParams,
+) -> [f64; 3] {
+    use crate::bodies::Geometry;
+    let surface = match params.structure_model {
+        StructureModel::Surface => shape,
+        StructureModel::Particles => None,
+    };
+    let mu = params.friction;
+    let rho = body.pmb.density;
+    let vel = &body.v;
+    let dx = body.lattice.dx;
+    let c_sh = params.stiffness_factor * body.micro_modulus;
+    let range = 2.0 * params.radius_factor * dx;
+    let vk = structure.volume;
+    let vi = body.lattice.volume();
+    // Force density cap: p_c · dx² / V_i.
+    let cap = params.crushing_pressure_pa / dx;
+    let exit = params.exit_speed_m_s;
+    let grid = &structure.grid;
+    let pts = &structure.points;
+    let nrm = &structure.normals;
+    let occupied = &structure.occupied;
+    const CH: usize = 2048;
+    let [fx, fy, fz] = body.force.split_mut();
+    let partial: Vec<[f64; 3]> = fx
+        .par_chunks_mut(CH)
+        .zip(fy.par_chunks_mut(CH))
+        .zip(fz.par_chunks_mut(CH))
+        .enumerate()
+        .map(|(c, ((fx, fy), fz))| {
+            let mut load = [0.0f64; 3];
+            for l in 0..fx.len() {
+                let i = c * CH + l;
+                let p = [
+                    pos[0][i] as f64 - origin.x,
+                    pos[1][i] as f64 - origin.y,
+                    pos[2][i] as f64 - origin.z,
+                ];
+                if !grid.near(p, range) || !occupied[grid.cell_of(p)] {
+                    continue;
+                }
+                let pv = DVec3::from_array(p);
+                let mut f = DVec3::ZERO;
+                if let Some(shape) = surface {
+                    let (d, n) = shape.distance_and_normal(pv);
+                    if d < range {
+                        let wall = surface_wall_force(c_sh, dx, range, d);
+                        let other = DVec3::new(fx[l] as f64, fy[l] as f64, fz[l] as f64);
+                        f = n * exit_limited(wall, n, i, other, vel, sliding, rho, exit);
+                    }
+                } else {
+                    grid.for_neighbours(p, |k| {
+                        let r = (pv - pts[k]).length();
+                        if r < range {
+                            // Repulsive Eq. 10 with the magnitude c_sh (1 − r/(2 r_sh)),
+                            // directed along the hull's outward normal: force density on the
+                            // ice, × V_k.
+                            f += nrm[k] * (c_sh * (1.0 - r / range) * vk);
+                        }
+                    });
+                }
+                let f = cap_and_friction(f, i, vel, sliding, cap, mu, rho);
+                apply_wall_force(f, vi, [&mut fx[l], &mut fy[l], &mut fz[l]], &mut load);
+            }
+            load
+        })
+        .collect();
+    let mut total = [0.0f64; 3];
+    for p in partial {
+        for k in 0..3 {
+            total[k] += p[k];
+        }
+    }
+    total
+}
+
+/// Where one ice particle was last measured against the structure, and how far it may move
+/// before it can be within the contact range: while its displacement since then is at most
+/// `reach` − (the structure's travel since the start), it is not (reach = the margin found
+/// then plus the structure's travel then, so the test needs no time and no square root).
+#[derive(Clone, Copy, Debug)]
+struct Anchor {
+    p: [Real; 3],
+    /// Rounded down to the lattice's precision ([`reach_down`]).
+    reach: Real,
+}
+
+const UNANCHORED: Anchor = Anchor {
+    p: [0.0; 3],
+    reach: Real::NEG_INFINITY,
+};
+
+/// `x` in the lattice's precision, rounded down (an anchor's reach must never grow).
+fn reach_down(x: f64) -> Real {
+    let r = x as Real;
+    if (r as f64) > x {
+        r.next_down()
+    } else {
+        r
+    }
+}
+
+/// Exact-surface structure–ice contact that measures an ice particle only when it can be in
+/// contact: the signed distance is 1-Lipschitz, so a particle found at distance d from the
+/// surface stays beyond the range R while its own displacement plus the structure's since then
+/// is below d − R. Far particles are bounded by the structure grid's box instead. Skipped
+/// particles are exactly those whose force is zero, so the forces and the load are the same
+/// numbers as [`structure_ice_with`] (`tests/structure_contact_parity.rs`); the anchors are
+/// derived state (a fresh one after a resume gives the same results).
+pub struct StructureContact {
+    anchors: Vec<Anchor>,
+    /// Per block of [`MOTION_BLOCK`] particles: a block whose motion bound plus the
+    /// structure's travel is at most its key holds no particle that can have come within
+    /// reach of its anchor, and is skipped whole (−∞: look at its particles).
+    keys: Vec<f64>,
+    /// Ice particles measured against the surface at the last step.
+    pub evaluated: usize,
+    /// Blocks skipped whole at the last step.
+    pub blocks_skipped: usize,
+}
+
+impl StructureContact {
+    pub fn new(n: usize) -> Self {
+        StructureContact {
+            anchors: vec![UNANCHORED; n],
+            keys: vec![f64::NEG_INFINITY; n.div_ceil(MOTION_BLOCK)],
+            evaluated: 0,
+            blocks_skipped: 0,
+        }
+    }
+
+    /// [`structure_ice_with`] for a structure moving at `speed` (m/s) at `time`; the
+    /// particle-wall model (or no shape) takes the plain path.
+    #[allow(clippy::too_many_arguments)]
+    pub fn apply(
+        &mut self,
+        body: &mut PdBody,
+        pos: &[Vec<Real>; 3],
+        motion: Option<&MotionBound>,
+        structure: &StructureParticles,
+        shape: Option<&crate::bodies::Shape>,
+        origin: DVec3,
+        time: f64,
+        speed: f64,
+        sliding: Sliding,
+        params: &ContactParams,
+    ) -> [f64; 3] {
+        use crate::bodies::Geometry;
+        let shape = match (params.structure_model, shape) {
+            (StructureModel::Surface, Some(s)) => s,
+            _ => {
+                self.evaluated = body.len();
+                return structure_ice_with(body, pos, structure, shape, origin, sliding, params);
+            }
+        };
+        if self.anchors.len() != body.len() {
+            *self = StructureContact::new(body.len());
+        }
+        let motion = motion.filter(|m| m.travel.len() == self.keys.len());
+        let mu = params.friction;
+        let rho = body.pmb.density;
+        let dx = body.lattice.dx;
+        let c_sh = params.stiffness_factor * body.micro_modulus;
+        let range = 2.0 * params.radius_factor * dx;
+        let vi = body.lattice.volume();
+        let cap = params.crushing_pressure_pa / dx;
+        let exit = params.exit_speed_m_s;
+        // Rounding of f32 positions (~1e-6 m), of the sums below and of the anchors' test in
+        // f32 (reach − travel for reaches of tens of metres: ~4e-6 m).
+        let slack = 1e-3 * dx + 2e-5;
+        let grid = &structure.grid;
+        let occupied = &structure.occupied;
+        let box_lo = grid.origin;
+        let box_hi: [f64; 3] =
+            std::array::from_fn(|k| grid.origin[k] + grid.dims[k] as f64 * grid.cell);
+        const CH: usize = 2048;
+        // The structure's travel since t = 0 (prescribed, constant speed).
+        let travel = speed * time;
+        let vel = &body.v;
+        let [fx, fy, fz] = body.force.split_mut();
+        let partial: Vec<([f64; 3], usize, usize)> = fx
+            .par_chunks_mut(CH)
+            .zip(fy.par_chunks_mut(CH))
+            .zip(fz.par_chunks_mut(CH))
+            .zip(self.anchors.par_chunks_mut(CH))
+            .zip(self.keys.par_chunks_mut(CH / MOTION_BLOCK))
+            .enumerate()
+            .map(|(c, ((((fx, fy), fz), anchors), keys))| {
+                let mut load = [0.0f64; 3];
+                let (mut evaluated, mut skipped) = (0, 0);
+                let r = c * CH..c * CH + fx.len();
+                let (px, py, pz) = (&pos[0][r.clone()], &pos[1][r.clone()], &pos[2][r]);
+                let travel_r = travel as Real;
+                for (b, key) in keys.iter_mut().enumerate() {
+                    let blk = b * MOTION_BLOCK..((b + 1) * MOTION_BLOCK).min(fx.len());
+                    let moved = motion.map(|m| m.travel[c * (CH / MOTION_BLOCK) + b]);
+                    // The whole block still within its anchors' reach (most far from the
+                    // structure): nothing to read.
+                    if moved.is_some_and(|m| travel + m <= *key) {
+                        skipped += 1;
+                        continue;
+                    }
+                    // Branch-free over the block (the compiler vectorises it), which
+                    // particles may have come within range since their anchor.
+                    let mut need = [false; MOTION_BLOCK];
+                    for (l, a) in anchors[blk.clone()].iter().enumerate() {
+                        let l = blk.start + l;
+                        let room = a.reach - travel_r;
+                        let d = [px[l] - a.p[0], py[l] - a.p[1], pz[l] - a.p[2]];
+                        let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                        need[l - blk.start] = !(room > 0.0 && d2 <= room * room);
+                    }
+                    for l in blk.clone() {
+                        if !need[l - blk.start] {
+                            continue;
+                        }
+                        let i = c * CH + l;
+                        let a = &mut anchors[l];
+                        let q = [pos[0][i], pos[1][i], pos[2][i]];
+                        let p = [
+                            q[0] as f64 - origin.x,
+                            q[1] as f64 - origin.y,
+                            q[2] as f64 - origin.z,
+                        ];
+                        a.p = q;
+                        // Outside the grid's box grown by the range: culled until it moves the gap.
+                        let mut gap = 0.0f64;
+                        for k in 0..3 {
+                            gap = gap
+                                .max(box_lo[k] - range - p[k])
+                                .max(p[k] - box_hi[k] - range);
+                        }
+                        if gap > 0.0 {
+                            a.reach = reach_down(gap - slack + travel);
+                            continue;
+                        }
+                        if !occupied[grid.cell_of(p)] {
+                            // Culled while it stays in this cell: the distance to its faces (0 in
+                            // the border ring outside the cells, which clamps).
+                            let mut room = f64::INFINITY;
+                            for k in 0..3 {
+                                let t = (p[k] - grid.origin[k]) / grid.cell;
+                                room = if t >= 0.0 && t < grid.dims[k] as f64 {
+                                    room.min((t - t.floor()).min(t.floor() + 1.0 - t) * grid.cell)
+                                } else {
+                                    0.0
+                                };
+                            }
+                            a.reach = reach_down(room - slack + travel);
+                            continue;
+                        }
+                        evaluated += 1;
+                        let (d, n) = shape.distance_and_normal(DVec3::from_array(p));
+                        a.reach = reach_down(d - range - slack + travel);
+                        if d >= range {
+                            continue;
+                        }
+                        let wall = surface_wall_force(c_sh, dx, range, d);
+                        let other = DVec3::new(fx[l] as f64, fy[l] as f64, fz[l] as f64);
+                        let f = n * exit_limited(wall, n, i, other, vel, sliding, rho, exit);
+                        let f = cap_and_friction(f, i, vel, sliding, cap, mu, rho);
+                        apply_wall_force(f, vi, [&mut fx[l], &mut fy[l], &mut fz[l]], &mut load);
+                    }
+                    // The block's key: the least room any of its particles has left, in the
+                    // units of travel + motion bound (see `keys`).
+                    if let Some(m) = moved {
+                        let mut room = f64::INFINITY;
+                        for (l, a) in anchors[blk.clone()].iter().enumerate() {
+                            let l = blk.start + l;
+                            let d = [
+                                (px[l] - a.p[0]) as f64,
+                                (py[l] - a.p[1]) as f64,
+                                (pz[l] - a.p[2]) as f64,
+                            ];
+                            let r =
+                                a.reach as f64 - (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+                            if r.is_nan() {
+                                room = f64::NEG_INFINITY;
+                                break;
+                            }
+                            room = room.min(r);
+                        }
+                        *key = room + m - BLOCK_MARGIN;
+                    }
+                }
+                (load, evaluated, skipped)
+            })
+            .collect();
+        let mut total = [0.0f64; 3];
+        (self.evaluated, self.blocks_skipped) = (0, 0);
+        for (p, e, b) in partial {
+            for k in 0..3 {
+                total[k] += p[k];
+            }
+            self.evaluated += e;
+            self.blocks_skipped += b;
+        }
+        total
+    }
+}
+
+/// The exact-surface wall force density `wall` on ice particle `i` along the outward normal
+/// `n`, limited so that this step never leaves the particle receding from the structure faster
+/// than `exit` (m/s, [`ContactParams::exit_speed_m_s`]) along `n`, counting the force density
+/// `other` it already has (bonds, gravity, buoyancy). Approaching, or held against the hull
+/// by the ice behind it, it meets the full force; what the limit removes is the rebound.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn exit_limited(
+    wall: f64,
+    n: DVec3,
+    i: usize,
+    other: DVec3,
+    vel: &crate::bonds::Field3,
+    sliding: Sliding,
+    rho: f64,
+    exit: f64,
+) -> f64 {
+    let v = DVec3::new(vel[0][i] as f64, vel[1][i] as f64, vel[2][i] as f64) - sliding.velocity;
+    let room = rho * (exit - v.dot(n)) / sliding.dt - other.dot(n);
+    wall.min(room.max(0.0))
+}
+
+/// Adds the wall force density `f` to one ice particle's force and −f·V_i to the load (Eq. 11).
+#[inline]
+fn apply_wall_force(f: DVec3, vi: f64, force: [&mut Real; 3], load: &mut [f64; 3]) {
+    if f != DVec3::ZERO {
+        *force[0] += f.x as Real;
+        *force[1] += f.y as Real;
+        *force[2] += f.z as Real;
+        load[0] -= f.x * vi;
+        load[1] -= f.y * vi;
+        load[2] -= f.z * vi;
+    }
+}
+
+/// The crushing cap (force density at most `cap`, 0 = none) and Coulomb friction μ against
+/// the structure's sliding, applied to the wall force density `f` on ice particle `i`.
+#[inline]
+fn cap_and_friction(
+    mut f: DVec3,
+    i: usize,
+    vel: &crate::bonds::Field3,
+    sliding: Sliding,
+    cap: f64,
+    mu: f64,
+    rho: f64,
+) -> DVec3 {
+    if cap > 0.0 {
+        let m = f.length();
+        if m > cap {
+            f *= cap / m;
+        }
+    }
+    if mu > 0.0 && f != DVec3::ZERO {
+        let fnorm = f.length();
+        let nhat = f / fnorm;
+        let v = DVec3::new(vel[0][i] as f64, vel[1][i] as f64, vel[2][i] as f64) - sliding.velocity;
+        let vt = v - nhat * v.dot(nhat);
+        let vtn = vt.length();
+        if vtn > 0.0 {
+            let ft = (mu * fnorm).min(rho * vtn / sliding.dt);
+            f -= vt * (ft / vtn);
+        }
+    }
+    f
+}
