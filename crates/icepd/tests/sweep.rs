@@ -691,6 +691,38 @@ fn strengths_give_critical_stretches() {
     );
 }
 
+/// A case folder whose scenario gave the tensile critical stretch is the finished case of a
+/// sweep that gives the tensile strength resolving to the same stretch (and not of one that
+/// resolves to another): the two readings of the paper's Case II share their 1.8 GPa case.
+#[test]
+fn a_strength_resolving_to_the_held_stretch_is_the_same_case() {
+    let d = scratch("same-physics");
+    let by_stretch =
+        "[set]\nice.critical_stretch_tension = 0.000625\n[vary]\nice.youngs_modulus_pa = [1.8e9]\n";
+    let by_strength =
+        "[set]\nice.tensile_strength_pa = 1.125e6\n[vary]\nice.youngs_modulus_pa = [1.8e9]\n";
+    let other = "[set]\nice.tensile_strength_pa = 1.2e6\n[vary]\nice.youngs_modulus_pa = [1.8e9]\n";
+    let (_, a) = sweep_file(&d, "stretch", by_stretch);
+    let (_, b) = sweep_file(&d, "strength", by_strength);
+    let (_, c) = sweep_file(&d, "other", other);
+    let (a, b, c) = (a.unwrap(), b.unwrap(), c.unwrap());
+    let out = d.join("out");
+    sweep::run(&a, &out, &RunOptions::default(), &quiet).unwrap();
+    let dir = Sweep::case_dir(&out, &a.cases[0]);
+    assert_eq!(Sweep::case_dir(&out, &b.cases[0]), dir, "same case name");
+    assert_eq!(
+        sweep::case_state(&dir, &b.cases[0]).unwrap(),
+        CaseState::Finished
+    );
+    let e = sweep::case_state(&dir, &c.cases[0]).unwrap_err();
+    assert!(
+        e.is_input() && e.to_string().contains("different scenario"),
+        "{e}"
+    );
+    let r = sweep::run(&b, &out, &RunOptions::default(), &quiet).unwrap();
+    assert!(r.ran.is_empty(), "nothing rerun");
+}
+
 /// `--set` (Sweep::load_with): a setting for every case on top of the file's [set], replacing
 /// a key the file sets, refused for a key the sweep varies, and recorded in the table's header.
 #[test]
