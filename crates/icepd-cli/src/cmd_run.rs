@@ -241,7 +241,7 @@ fn describe_clearance(c: &[icepd::sim::EdgeClearance]) -> String {
 }
 
 /// The fixed edges whose held particles come within the structure's contact range, and
-/// from when ("x+ from t = 19.92 s").
+/// from when ("x+ from t = 19.68 s", paper 5.1).
 pub(crate) fn fixed_edges_reached(c: &[icepd::sim::EdgeClearance]) -> Option<String> {
     let reached: Vec<String> = c
         .iter()

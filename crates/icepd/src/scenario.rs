@@ -432,6 +432,21 @@ impl Scenario {
         s
     }
 
+    /// Whether this scenario and `other` describe the same run, once both are
+    /// [`resolved`](Scenario::resolved). A strength is another way of giving a critical
+    /// stretch (s0 = σ/E) and a resolved scenario carries the stretch as well, so scenarios
+    /// that differ only in whether a strength was named (s0t = 0.000625, or σt = 1.125 MPa at
+    /// E = 1.8 GPa) are the same run.
+    pub fn same_run_as(&self, other: &Scenario) -> bool {
+        let stretches_only = |s: &Scenario| {
+            let mut s = s.resolved();
+            s.ice.compressive_strength_pa = None;
+            s.ice.tensile_strength_pa = None;
+            s
+        };
+        stretches_only(self) == stretches_only(other)
+    }
+
     pub fn dx(&self) -> f64 {
         self.ice.thickness_m / self.ice.layers as f64
     }

@@ -260,7 +260,8 @@ fn fixed_edge_clearance_is_the_cylinders_distance_from_the_held_particles() {
             );
             assert!(far.clearance_m < 0.0, "{far:?}");
             // Within the contact range R = dx = 0.2 m: the surface passes R from the nearest
-            // centres when the axis is at face − √((R + r)² − 0.1²), one sample or less before.
+            // centres when the axis is at face − √((R + r)² − 0.1²); sampled each dx of travel, the
+            // first sample within R comes at most 0.2 s after that, and before the reach.
             assert!((far.contact_range_m - 0.2).abs() < 1e-12, "{far:?}");
             let range_t = (face - ((r + 0.2) * (r + 0.2) - 0.01f64).sqrt() - x0) / 1.0;
             let tc = far.in_contact_at_s.expect("within the contact range first");

@@ -219,7 +219,7 @@ pub fn case_state(dir: &Path, case: &Case) -> Result<CaseState, SweepError> {
     let mut held = held.resolved();
     // The title is a label: a case written before sweeps titled their cases is the same case.
     held.title.clone_from(&case.scenario.title);
-    if same_physics(&held, &case.scenario) {
+    if held.same_run_as(&case.scenario) {
         let revision = summary_revision(dir);
         return Ok(if revision == Some(crate::PHYSICS_REVISION) {
             CaseState::Finished
@@ -234,20 +234,6 @@ pub fn case_state(dir: &Path, case: &Case) -> Result<CaseState, SweepError> {
         dir.display(),
         diff
     )))
-}
-
-/// Whether two resolved scenarios describe the same run. A strength is another way of giving
-/// a critical stretch (s0 = σ/E), and a resolved scenario carries the stretch it gives, so
-/// scenarios that differ only in whether a strength was named (one gives s0t = 0.000625,
-/// the other σt = 1.125 MPa at E = 1.8 GPa) are the same run.
-fn same_physics(a: &Scenario, b: &Scenario) -> bool {
-    let strip = |s: &Scenario| {
-        let mut s = s.clone();
-        s.ice.compressive_strength_pa = None;
-        s.ice.tensile_strength_pa = None;
-        s
-    };
-    a == b || strip(a) == strip(b)
 }
 
 /// The key paths where two scenarios differ, as "key: old → new" (at most five).
