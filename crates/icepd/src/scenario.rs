@@ -415,11 +415,16 @@ impl Scenario {
     ///
     /// [`physics_hash`]: Scenario::physics_hash
     pub fn physics_toml(&self) -> String {
+        self.without_labels().resolved_toml()
+    }
+
+    /// The scenario without what does not change the run: the title and the checkpoint cadence.
+    fn without_labels(&self) -> Scenario {
         let mut s = self.clone();
         s.title.clear();
         s.run.checkpoint_every_steps = 0;
         s.run.checkpoint_every_min = 0.0;
-        s.resolved_toml()
+        s
     }
 
     /// The scenario with the derived values filled in: both critical stretches (from a
@@ -436,10 +441,11 @@ impl Scenario {
     /// [`resolved`](Scenario::resolved). A strength is another way of giving a critical
     /// stretch (s0 = σ/E) and a resolved scenario carries the stretch as well, so scenarios
     /// that differ only in whether a strength was named (s0t = 0.000625, or σt = 1.125 MPa at
-    /// E = 1.8 GPa) are the same run.
+    /// E = 1.8 GPa) are the same run; so are scenarios that differ only in their title or
+    /// checkpoint cadence, which [`physics_hash`](Scenario::physics_hash) leaves out too.
     pub fn same_run_as(&self, other: &Scenario) -> bool {
         let stretches_only = |s: &Scenario| {
-            let mut s = s.resolved();
+            let mut s = s.without_labels().resolved();
             s.ice.compressive_strength_pa = None;
             s.ice.tensile_strength_pa = None;
             s

@@ -141,6 +141,48 @@ fn interrupted_and_resumed_run_writes_identical_output() {
     assert!(rec.wall_s > 0.0 && rec.end_utc.is_some());
 }
 
+/// A checkpoint is resumed by a scenario that names the tensile strength (σt = E·s0t) in place
+/// of the critical stretch it resolves to: the same run (`Scenario::same_run_as`), with the same
+/// output as the uninterrupted one; a strength resolving to another stretch is refused.
+#[test]
+fn a_checkpoint_resumes_under_a_strength_naming_its_stretch() {
+    let s = scenario("");
+    assert_eq!(s.ice.tensile_strength_pa, None);
+    let whole = tempdir("named-whole");
+    run_until(&s, &whole, None, false);
+    let parts = tempdir("named-parts");
+    run_until(&s, &parts, Some(120), false);
+
+    let mut other = s.clone();
+    other.ice.tensile_strength_pa = Some(1.2e6);
+    let e = sim::run_with(
+        &other,
+        &parts,
+        &RunOptions {
+            resume: true,
+            ..Default::default()
+        },
+        |_| {},
+    )
+    .unwrap_err();
+    assert!(
+        matches!(&e, SimError::Checkpoint(CheckpointError::Mismatch(m)) if m.contains("ice.tensile_strength_pa")),
+        "{e}"
+    );
+
+    let mut named = s.clone();
+    named.ice.tensile_strength_pa = Some(1.125e6);
+    assert_ne!(named.physics_hash(), s.physics_hash(), "named otherwise");
+    assert!(named.same_run_as(&s));
+    let RunOutcome::Completed(_) = run_until(&named, &parts, None, true) else {
+        panic!("the run resumed under the strength completes");
+    };
+    let rec = RunRecord::read(&parts).expect("run.json");
+    assert_eq!(rec.segments.len(), 2, "resumed, not started over");
+    assert!(read(&whole.join("ice_load.csv")) == read(&parts.join("ice_load.csv")));
+    assert!(read(&whole.join("fragments.csv")) == read(&parts.join("fragments.csv")));
+}
+
 #[test]
 fn periodic_checkpoints_do_not_change_the_results() {
     let a = tempdir("plain");

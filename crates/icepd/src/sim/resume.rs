@@ -182,11 +182,19 @@ pub fn load_checkpoint(dir: &Path, scenario: &Scenario) -> Result<Simulation, Si
 }
 
 /// Why a checkpoint written with scenario hash `hash` and (physics) scenario text `toml` is not
-/// one of `scenario`: the keys that differ, or another physics revision; None if it is.
+/// one of `scenario`: the keys that differ, or another physics revision; None if it is. A
+/// checkpoint of the same run named otherwise (a strength for the critical stretch it resolves
+/// to, [`Scenario::same_run_as`]) is one of `scenario`, as long as this build's physics
+/// revision wrote it (its hash is that of its own text).
 pub fn checkpoint_mismatch(hash: u64, toml: &str, scenario: &Scenario) -> Option<String> {
     let given = scenario.physics_toml();
     if hash == scenario.physics_hash() && toml == given {
         return None;
+    }
+    if let Ok(held) = Scenario::from_toml(toml) {
+        if hash == held.physics_hash() && held.same_run_as(scenario) {
+            return None;
+        }
     }
     let diff = checkpoint::scenario_diff(toml, &given);
     Some(if diff.is_empty() {

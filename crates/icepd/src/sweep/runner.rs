@@ -216,9 +216,7 @@ pub fn case_state(dir: &Path, case: &Case) -> Result<CaseState, SweepError> {
             dir.display()
         )));
     };
-    let mut held = held.resolved();
     // The title is a label: a case written before sweeps titled their cases is the same case.
-    held.title.clone_from(&case.scenario.title);
     if held.same_run_as(&case.scenario) {
         let revision = summary_revision(dir);
         return Ok(if revision == Some(crate::PHYSICS_REVISION) {
@@ -227,7 +225,10 @@ pub fn case_state(dir: &Path, case: &Case) -> Result<CaseState, SweepError> {
             CaseState::OtherRevision { revision }
         });
     }
-    let diff = scenario_diff(&held, &case.scenario);
+    // Both resolved, so a stretch named on one side only is not listed; the title is a label.
+    let mut held = held.resolved();
+    held.title.clone_from(&case.scenario.title);
+    let diff = scenario_diff(&held, &case.scenario.resolved());
     Err(input(format!(
         "case {}: {} holds results of a different scenario ({}); results are never overwritten: choose another --out or move that folder away",
         case.name,
