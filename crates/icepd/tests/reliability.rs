@@ -61,6 +61,15 @@ fn run_until(s: &Scenario, dir: &Path, stop_at: Option<u64>, resume: bool) -> Ru
     .unwrap()
 }
 
+/// The error of resuming `s` from the checkpoint in `dir`, which must be refused.
+fn resume_refused(s: &Scenario, dir: &Path) -> SimError {
+    let opts = RunOptions {
+        resume: true,
+        ..Default::default()
+    };
+    sim::run_with(s, dir, &opts, |_| {}).unwrap_err()
+}
+
 fn read(p: &Path) -> Vec<u8> {
     std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
@@ -155,16 +164,7 @@ fn a_checkpoint_resumes_under_a_strength_naming_its_stretch() {
 
     let mut other = s.clone();
     other.ice.tensile_strength_pa = Some(1.2e6);
-    let e = sim::run_with(
-        &other,
-        &parts,
-        &RunOptions {
-            resume: true,
-            ..Default::default()
-        },
-        |_| {},
-    )
-    .unwrap_err();
+    let e = resume_refused(&other, &parts);
     assert!(
         matches!(&e, SimError::Checkpoint(CheckpointError::Mismatch(m)) if m.contains("ice.tensile_strength_pa")),
         "{e}"
@@ -218,16 +218,7 @@ fn resume_is_refused_for_a_changed_scenario_or_a_damaged_checkpoint() {
     let mut changed = s.clone();
     changed.run.duration_s = 0.05;
     assert_ne!(changed.physics_hash(), s.physics_hash());
-    let e = sim::run_with(
-        &changed,
-        &dir,
-        &RunOptions {
-            resume: true,
-            ..Default::default()
-        },
-        |_| {},
-    )
-    .unwrap_err();
+    let e = resume_refused(&changed, &dir);
     assert!(
         matches!(&e, SimError::Checkpoint(CheckpointError::Mismatch(m)) if m.contains("run.duration_s")),
         "{e}"
@@ -238,16 +229,7 @@ fn resume_is_refused_for_a_changed_scenario_or_a_damaged_checkpoint() {
     let k = bad.len() / 2;
     bad[k] ^= 0x10;
     std::fs::write(&ckpt, &bad).unwrap();
-    let e = sim::run_with(
-        &s,
-        &dir,
-        &RunOptions {
-            resume: true,
-            ..Default::default()
-        },
-        |_| {},
-    )
-    .unwrap_err();
+    let e = resume_refused(&s, &dir);
     assert!(
         matches!(&e, SimError::Checkpoint(CheckpointError::Corrupt(_))),
         "{e}"
