@@ -145,12 +145,12 @@ fn shown_name(path: Option<&Path>) -> String {
 /// with icepd's full model, where few particles break loose, up to 2.0 as published, where the
 /// bow pulverises a channel and the contact search has many free particles. The estimate is
 /// the middle, the range is printed with it.
-const WHOLE_RUN_FACTOR: [f64; 3] = [0.85, 1.3, 2.0];
+pub(crate) const WHOLE_RUN_FACTOR: [f64; 3] = [0.85, 1.3, 2.0];
 
 /// Wall time of one step of `sim` on this machine and thread count (s), with the structure
 /// still clear of the ice: the mean over at least 0.25 s and 10 steps (at most 1,000), after
 /// two untimed steps that build the contact lists.
-fn probe_step_s(sim: &mut Simulation) -> f64 {
+pub(crate) fn probe_step_s(sim: &mut Simulation) -> f64 {
     sim.step();
     sim.step();
     let t = Instant::now();

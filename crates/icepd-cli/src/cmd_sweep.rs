@@ -186,7 +186,9 @@ pub fn run(a: &SweepArgs) -> Result<()> {
     Ok(())
 }
 
-/// `--check`: every case is read and set up (as before a run); prints what would run.
+/// `--check`: every case is read and set up (as before a run); prints what would run and an
+/// estimate of how long: each case to run is timed for a few steps on the threads a job would
+/// get (as `icepd check` does), times its remaining steps and the whole-run factors.
 fn check(sw: &Sweep, out: &Path, a: &SweepArgs) -> Result<()> {
     println!(
         "sweep {}: {} cases, base {}, output {}",
@@ -195,8 +197,17 @@ fn check(sw: &Sweep, out: &Path, a: &SweepArgs) -> Result<()> {
         sw.base.display(),
         out.display()
     );
+    let per_job = sweep::threads_per_job(a.jobs).map_err(map_err)?;
+    sweep::check_case_names(sw, &a.cases).map_err(map_err)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(per_job)
+        .build()
+        .map_err(|e| anyhow::anyhow!("thread pool: {e}"))?;
+    // Wall time (s) of the cases still to run, one after another, at the [low, middle, high]
+    // whole-run factor.
+    let mut to_run = (0usize, [0.0f64; 3]);
     for c in &sw.cases {
-        let sim = icepd::sim::Simulation::new(&c.scenario)
+        let mut sim = icepd::sim::Simulation::new(&c.scenario)
             .map_err(|e| input_error(format!("case {}: {e}", c.name)))?;
         let r = sim.resolved();
         if sim.dt > sim.stable_dt && !a.force {
@@ -205,7 +216,22 @@ fn check(sw: &Sweep, out: &Path, a: &SweepArgs) -> Result<()> {
                 c.name, sim.dt, sim.stable_dt
             )));
         }
-        let state = match sweep::case_state(&Sweep::case_dir(out, c), c).map_err(map_err)? {
+        let case_state = sweep::case_state(&Sweep::case_dir(out, c), c).map_err(map_err)?;
+        let remaining = match case_state {
+            CaseState::Finished => 0,
+            CaseState::OtherRevision { .. } if a.accept_stale => 0,
+            CaseState::Resumable { step } => r.steps.saturating_sub(step),
+            _ => r.steps,
+        };
+        let selected = a.cases.is_empty() || a.cases.contains(&c.name);
+        if selected && remaining > 0 {
+            let probe_s = pool.install(|| crate::cmd_run::probe_step_s(&mut sim));
+            to_run.0 += 1;
+            for (t, f) in to_run.1.iter_mut().zip(crate::cmd_run::WHOLE_RUN_FACTOR) {
+                *t += remaining as f64 * probe_s * f;
+            }
+        }
+        let state = match case_state {
             CaseState::Finished => "  [has results]".to_string(),
             CaseState::OtherRevision { revision } => format!(
                 "  [stale results: {}; this build {}]",
@@ -233,6 +259,19 @@ fn check(sw: &Sweep, out: &Path, a: &SweepArgs) -> Result<()> {
                 .map_or("— (not a ship)".into(), |l| format!("{l:.0} N")),
             edges,
             state
+        );
+    }
+    if to_run.0 == 0 {
+        println!("nothing to run");
+    } else {
+        // Cases at once share the machine; the sum over --jobs is what an even split gives.
+        let jobs = a.jobs.min(to_run.0) as f64;
+        let [lo, mid, hi] = to_run.1.map(|t| t / jobs / 3600.0);
+        println!(
+            "to run: {} case(s), estimated wall time {mid:.2} h ({lo:.2}–{hi:.2} h) with --jobs {} on {} threads ({per_job} per case; steps timed now on the intact sheet, as `icepd check` does)",
+            to_run.0,
+            a.jobs,
+            rayon::current_num_threads()
         );
     }
     Ok(())

@@ -443,12 +443,26 @@ fn sweep_with_an_unknown_key_path_exits_2_names_it_and_writes_nothing() {
     assert!(err.contains("--jobs 0"), "{err}");
     assert!(!d.join("o").exists(), "nothing may be written");
     // --check lists the cases with their resolution and runs nothing.
-    let (code, out, err) = icepd(&["sweep", "ok.toml", "--out", "o", "--check"], &d);
+    let check = |only: &[&str]| {
+        let args = [&["sweep", "ok.toml", "--out", "o", "--check"], only].concat();
+        icepd(&args, &d)
+    };
+    let (code, out, err) = check(&[]);
     assert_eq!(code, 0, "{err}");
     assert!(
         out.contains("thickness_m=0.5") && out.contains("thickness_m=0.75"),
         "{out}"
     );
+    assert!(
+        out.contains("to run: 2 case(s), estimated wall time"),
+        "{out}"
+    );
+    let (code, out, err) = check(&["--case", "thickness_m=0.75"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("to run: 1 case(s)"), "{out}");
+    let (code, _, err) = check(&["--case", "thickness_m=9"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--case thickness_m=9: no such case"), "{err}");
     assert!(!d.join("o").exists());
 }
 

@@ -272,6 +272,37 @@ fn scenario_diff(old: &Scenario, new: &Scenario) -> String {
     }
 }
 
+/// The threads each of `jobs` cases run at once gets on the current pool (its threads / jobs);
+/// an input error unless 1 ≤ jobs ≤ threads.
+pub fn threads_per_job(jobs: usize) -> Result<usize, SweepError> {
+    let threads = rayon::current_num_threads();
+    if jobs == 0 || jobs > threads {
+        return Err(input(format!(
+            "--jobs {jobs}: must be in 1..={threads} (each job needs a thread)"
+        )));
+    }
+    Ok(threads / jobs)
+}
+
+/// An input error naming the first of `names` (`--case`) that is not one of the sweep's cases.
+pub fn check_case_names(sweep: &Sweep, names: &[String]) -> Result<(), SweepError> {
+    match names
+        .iter()
+        .find(|n| !sweep.cases.iter().any(|c| &c.name == *n))
+    {
+        Some(name) => Err(input(format!(
+            "--case {name}: no such case; cases: {}",
+            sweep
+                .cases
+                .iter()
+                .map(|c| c.name.as_str())
+                .collect::<Vec<_>>()
+                .join(" ")
+        ))),
+        None => Ok(()),
+    }
+}
+
 /// Runs the sweep into `out`: checks every case (scenario, time step, existing results) before
 /// running any, runs the missing ones, and writes the tables, fits and plots.
 pub fn run(
@@ -281,25 +312,8 @@ pub fn run(
     on: &(dyn Fn(Event<'_>) + Sync),
 ) -> Result<Report, SweepError> {
     let threads = rayon::current_num_threads();
-    if opts.jobs == 0 || opts.jobs > threads {
-        return Err(input(format!(
-            "--jobs {}: must be in 1..={threads} (each job needs a thread)",
-            opts.jobs
-        )));
-    }
-    for name in &opts.only {
-        if !sweep.cases.iter().any(|c| &c.name == name) {
-            return Err(input(format!(
-                "--case {name}: no such case; cases: {}",
-                sweep
-                    .cases
-                    .iter()
-                    .map(|c| c.name.as_str())
-                    .collect::<Vec<_>>()
-                    .join(" ")
-            )));
-        }
-    }
+    threads_per_job(opts.jobs)?;
+    check_case_names(sweep, &opts.only)?;
     // Every case must set up (lattice, structure placement, time step) before any runs.
     for c in &sweep.cases {
         let sim =
@@ -427,7 +441,7 @@ pub fn run(
         }
     } else {
         // Each job gets its own pool, so the cases' parallel loops do not compete for one.
-        let per = (threads / jobs).max(1);
+        let per = threads / jobs;
         let next = AtomicUsize::new(0);
         let pool_error: Mutex<Option<String>> = Mutex::new(None);
         std::thread::scope(|sc| {
