@@ -491,7 +491,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
         }
     };
     println!(
-        "mean resistance {:.0} N{}, max {:.0} N, mean vertical {:.0} N, load period {:.2} s; {} steps of {:.3e} s in {:.1} s ({:.2} ms/step), peak memory {:.0} MB",
+        "mean resistance {:.0} N{}, max {:.0} N, mean vertical {:.0} N, mean |F| {:.0} N, load period {:.2} s; {} steps of {:.3e} s in {:.1} s ({:.2} ms/step), peak memory {:.0} MB",
         summary.mean_resistance_n,
         match (summary.lindqvist_resistance_n, summary.riska_resistance_n) {
             (Some(l), Some(r)) => format!(" (Lindqvist {l:.0} N, Riska {r:.0} N)"),
@@ -499,6 +499,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
         },
         summary.max_resistance_n,
         summary.mean_vertical_n,
+        summary.mean_load_magnitude_n,
         summary.load_period_s,
         summary.steps,
         summary.dt_s,

@@ -56,6 +56,37 @@ pub fn window_mean(ts: &[f64], ys: &[f64], t0: f64, t1: f64) -> f64 {
     }
 }
 
+/// The magnitude |F| of the ice load (Eq. 11's vector: resistance, lateral and vertical
+/// together) over a load history whose rows are the load averaged over their interval, as
+/// `ice_load.csv` holds it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LoadMagnitude {
+    /// Mean of |F| over the window (N).
+    pub mean_n: f64,
+    /// Mean of |F| over the engaged window, if there is one (N).
+    pub mean_engaged_n: Option<f64>,
+    /// Largest |F| of a row (N).
+    pub max_n: f64,
+}
+
+/// [`LoadMagnitude`] of the rows (`ts`, `fx`, `fy`, `fz`), its means over `window` and
+/// `engaged`.
+pub fn load_magnitude(
+    ts: &[f64],
+    f: [&[f64]; 3],
+    window: [f64; 2],
+    engaged: Option<[f64; 2]>,
+) -> LoadMagnitude {
+    let mag: Vec<f64> = (0..ts.len())
+        .map(|i| (f[0][i].powi(2) + f[1][i].powi(2) + f[2][i].powi(2)).sqrt())
+        .collect();
+    LoadMagnitude {
+        mean_n: window_mean(ts, &mag, window[0], window[1]),
+        mean_engaged_n: engaged.map(|[a, b]| window_mean(ts, &mag, a, b)),
+        max_n: mag.iter().copied().fold(0.0, f64::max),
+    }
+}
+
 /// Dominant period (s) of a uniformly sampled signal: the peak of its periodogram after the
 /// least-squares line is removed, searched over periods from 4 samples up to half the record
 /// length on a frequency grid 8 times finer than the record's own (k/T). NaN if the record is
@@ -125,6 +156,19 @@ pub fn dominant_period(ys: &[f64], sample_dt: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn load_magnitude_of_known_vectors() {
+        // Rows (3, 4, 0), (0, 0, 12) and (−2, 3, 6): magnitudes 5, 12 and 7.
+        let ts = [0.0, 1.0, 2.0];
+        let (fx, fy, fz) = ([3.0, 0.0, -2.0], [4.0, 0.0, 3.0], [0.0, 12.0, 6.0]);
+        let m = load_magnitude(&ts, [&fx, &fy, &fz], [0.0, 2.0], Some([1.0, 2.0]));
+        assert_eq!(m.mean_n, 8.0);
+        assert_eq!(m.mean_engaged_n, Some(9.5));
+        assert_eq!(m.max_n, 12.0);
+        let m = load_magnitude(&ts, [&fx, &fy, &fz], [0.5, 2.0], None);
+        assert_eq!((m.mean_n, m.mean_engaged_n), (9.5, None));
+    }
 
     #[test]
     fn period_of_a_sine() {

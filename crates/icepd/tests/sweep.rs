@@ -545,6 +545,9 @@ fn tables_and_fits_hold_the_case_results() {
             "max_resistance_n",
             "mean_vertical_n",
             "max_vertical_n",
+            "mean_load_magnitude_n",
+            "mean_load_magnitude_engaged_n",
+            "max_load_magnitude_n",
             "load_period_s",
             "lindqvist_resistance_n",
             "riska_resistance_n",
@@ -569,10 +572,21 @@ fn tables_and_fits_hold_the_case_results() {
         .unwrap();
         assert_eq!(row[0].parse::<f64>().unwrap(), h);
         // Every result column is the case's summary.json value, exactly.
-        for q in ["mean_resistance_n", "max_resistance_n", "wall_s"] {
+        for q in [
+            "mean_resistance_n",
+            "max_resistance_n",
+            "mean_load_magnitude_n",
+            "max_load_magnitude_n",
+            "wall_s",
+        ] {
             let v: f64 = row[col(&rows, q)].parse().unwrap();
             assert_eq!(v, summary[q].as_f64().unwrap(), "{q}");
         }
+        // |F| is at least each component's share: its mean bounds the components' means.
+        let q = |k: &str| summary[k].as_f64().unwrap();
+        assert!(q("mean_load_magnitude_n") >= q("mean_resistance_n"));
+        assert!(q("mean_load_magnitude_n") >= q("mean_vertical_n").abs());
+        assert!(q("max_load_magnitude_n") >= q("mean_load_magnitude_n"));
         // The engaged mean where the run was long enough for one, NaN where not.
         let engaged = &row[col(&rows, "mean_resistance_engaged_n")];
         match summary["mean_resistance_engaged_n"].as_f64() {
@@ -650,6 +664,37 @@ fn tables_and_fits_hold_the_case_results() {
         std::fs::read_to_string(out.join("sweep.toml")).unwrap(),
         std::fs::read_to_string(&s.file).unwrap()
     );
+
+    // A summary written before |F| was recorded: the sweep computes it from the case's
+    // ice_load.csv over the summary's windows, to the same values.
+    let case = &rows[1][col(&rows, "case")];
+    let path = out.join("cases").join(case).join("summary.json");
+    let mut old: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    for k in [
+        "mean_load_magnitude_n",
+        "mean_load_magnitude_engaged_n",
+        "max_load_magnitude_n",
+    ] {
+        assert!(old.as_object_mut().unwrap().remove(k).is_some(), "{k}");
+    }
+    std::fs::write(&path, serde_json::to_string(&old).unwrap()).unwrap();
+    let r = sweep::run(&s, &out, &RunOptions::default(), &quiet).unwrap();
+    assert!(r.ran.is_empty());
+    let again = csv_rows(&out.join("sweep.csv"));
+    for q in [
+        "mean_load_magnitude_n",
+        "mean_load_magnitude_engaged_n",
+        "max_load_magnitude_n",
+    ] {
+        let (a, b) = (&rows[1][col(&rows, q)], &again[1][col(&again, q)]);
+        match (a.parse::<f64>(), b.parse::<f64>()) {
+            (Ok(a), Ok(b)) if a.is_finite() => {
+                assert!((a - b).abs() <= 1e-9 * a.abs(), "{q}: {a} vs {b}")
+            }
+            _ => assert_eq!(a, b, "{q}"),
+        }
+    }
 }
 
 #[test]

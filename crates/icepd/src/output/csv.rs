@@ -230,3 +230,30 @@ impl CsvWriter {
 fn invalid(msg: impl Into<String>) -> io::Error {
     io::Error::new(io::ErrorKind::InvalidInput, msg.into())
 }
+
+/// The named columns of a CSV written by [`CsvWriter`] (a header line, then numbers), one
+/// `Vec` per name in the order asked; rows where one of them is missing or not a number (a
+/// torn last line) are skipped. `None` if the file is unreadable or lacks a column.
+pub fn read_columns(path: &Path, names: &[&str]) -> Option<Vec<Vec<f64>>> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next()?.split(',').collect();
+    let idx: Vec<usize> = names
+        .iter()
+        .map(|n| head.iter().position(|h| h == n))
+        .collect::<Option<_>>()?;
+    let mut cols = vec![Vec::new(); names.len()];
+    for l in lines {
+        let cells: Vec<&str> = l.split(',').collect();
+        let row: Option<Vec<f64>> = idx
+            .iter()
+            .map(|&i| cells.get(i).and_then(|c| c.parse::<f64>().ok()))
+            .collect();
+        if let Some(row) = row {
+            for (c, v) in cols.iter_mut().zip(row) {
+                c.push(v);
+            }
+        }
+    }
+    Some(cols)
+}

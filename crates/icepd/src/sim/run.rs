@@ -31,6 +31,15 @@ pub struct RunSummary {
     pub mean_resistance_engaged_n: Option<f64>,
     /// Mean vertical load over `engaged_window_s` (N).
     pub mean_vertical_engaged_n: Option<f64>,
+    /// Mean magnitude |F| of the ice load vector of Eq. 11 (resistance, lateral and vertical
+    /// together) over `mean_window_s` (N), from the rows of `ice_load.csv` (each the load
+    /// averaged over `run.load_every` steps). The paper's "ice load" is that vector; which of
+    /// its scalars its mean loads are is not said (docs/model.md, "Ice load").
+    pub mean_load_magnitude_n: f64,
+    /// The same over `engaged_window_s` (N).
+    pub mean_load_magnitude_engaged_n: Option<f64>,
+    /// Largest |F| of a row of `ice_load.csv` (N).
+    pub max_load_magnitude_n: f64,
     /// [start, end] (s): from first contact plus the structure's waterline entrance length
     /// over its speed (`bodies::Shape::waterline_entrance_m`) to the end of the run.
     pub engaged_window_s: Option<[f64; 2]>,
@@ -533,6 +542,7 @@ fn finish_summary(
         .collect();
     let sample_dt = sim.dt * run.load_every as f64;
     let engaged = engaged_window(sim, st.first_contact, &st.ts);
+    let magnitude = analysis::load_magnitude(&st.ts, [&st.fx, &st.fy, &st.fz], [w0, w1], engaged);
     RunSummary {
         title: sim.scenario.title.clone(),
         physics_revision: crate::PHYSICS_REVISION,
@@ -549,6 +559,9 @@ fn finish_summary(
         mean_resistance_engaged_n: engaged
             .map(|[a, b]| analysis::window_mean(&st.ts, &res_series, a, b)),
         mean_vertical_engaged_n: engaged.map(|[a, b]| analysis::window_mean(&st.ts, &st.fz, a, b)),
+        mean_load_magnitude_n: magnitude.mean_n,
+        mean_load_magnitude_engaged_n: magnitude.mean_engaged_n,
+        max_load_magnitude_n: magnitude.max_n,
         engaged_window_s: engaged,
         particles: res.particles,
         bonds: res.bonds,

@@ -41,6 +41,7 @@
 //! `DIR/plots/mean_load.png`, `DIR/plots/load_histories.png` and a copy of the sweep file,
 //! `DIR/sweep.toml`.
 
+use crate::analysis;
 use crate::checkpoint;
 use crate::output::csv::push_shortest;
 use crate::output::{self, LegendPosition, LinePlot, Series, SeriesStyle};
@@ -53,12 +54,15 @@ use std::sync::Mutex;
 use toml::{Table, Value};
 
 /// The per-case results a sweep tabulates (columns of `sweep.csv` after the varied keys).
-pub const RESULT_COLUMNS: [&str; 9] = [
+pub const RESULT_COLUMNS: [&str; 12] = [
     "mean_resistance_n",
     "mean_resistance_engaged_n",
     "max_resistance_n",
     "mean_vertical_n",
     "max_vertical_n",
+    "mean_load_magnitude_n",
+    "mean_load_magnitude_engaged_n",
+    "max_load_magnitude_n",
     "load_period_s",
     "lindqvist_resistance_n",
     "riska_resistance_n",
@@ -66,12 +70,15 @@ pub const RESULT_COLUMNS: [&str; 9] = [
 ];
 
 /// Quantities that `[reference]` values and fits may refer to.
-pub const COMPARABLE: [&str; 8] = [
+pub const COMPARABLE: [&str; 11] = [
     "mean_resistance_n",
     "mean_resistance_engaged_n",
     "max_resistance_n",
     "mean_vertical_n",
     "max_vertical_n",
+    "mean_load_magnitude_n",
+    "mean_load_magnitude_engaged_n",
+    "max_load_magnitude_n",
     "load_period_s",
     "lindqvist_resistance_n",
     "riska_resistance_n",

@@ -33,7 +33,9 @@ pub(super) fn write_plots(
     for r in results {
         let Some(c) = case_of(sweep, r) else { continue };
         let path = Sweep::case_dir(out, c).join("ice_load.csv");
-        if let Some((t, f)) = read_history(&path) {
+        if let Some([t, f]) = output::read_columns(&path, &["t_s", "resistance_n"])
+            .and_then(|c| <[Vec<f64>; 2]>::try_from(c).ok())
+        {
             let mn = f.iter().map(|v| v / 1e6).collect();
             series.push(Series::new(c.label.clone(), t, mn));
         }
@@ -191,24 +193,4 @@ fn mean_load_plot(
     };
     output::line_plot_png(path, &plot)?;
     Ok(())
-}
-
-/// (t_s, resistance_n) of a case's `ice_load.csv`; `None` if unreadable.
-fn read_history(path: &Path) -> Option<(Vec<f64>, Vec<f64>)> {
-    let text = std::fs::read_to_string(path).ok()?;
-    let mut lines = text.lines();
-    let head: Vec<&str> = lines.next()?.split(',').collect();
-    let it = head.iter().position(|h| *h == "t_s")?;
-    let ir = head.iter().position(|h| *h == "resistance_n")?;
-    let (mut t, mut f) = (Vec::new(), Vec::new());
-    for l in lines {
-        let cols: Vec<&str> = l.split(',').collect();
-        if let (Some(a), Some(b)) = (cols.get(it), cols.get(ir)) {
-            if let (Ok(a), Ok(b)) = (a.parse::<f64>(), b.parse::<f64>()) {
-                t.push(a);
-                f.push(b);
-            }
-        }
-    }
-    Some((t, f))
 }

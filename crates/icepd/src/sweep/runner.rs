@@ -107,6 +107,18 @@ struct SummaryFields {
     max_resistance_n: Option<f64>,
     mean_vertical_n: Option<f64>,
     max_vertical_n: Option<f64>,
+    /// Absent from summaries written before it was recorded (session 16): computed from the
+    /// case's `ice_load.csv` over the summary's windows.
+    #[serde(default)]
+    mean_load_magnitude_n: Option<f64>,
+    #[serde(default)]
+    mean_load_magnitude_engaged_n: Option<f64>,
+    #[serde(default)]
+    max_load_magnitude_n: Option<f64>,
+    #[serde(default)]
+    mean_window_s: Option<[f64; 2]>,
+    #[serde(default)]
+    engaged_window_s: Option<[f64; 2]>,
     load_period_s: Option<f64>,
     lindqvist_resistance_n: Option<f64>,
     wall_s: Option<f64>,
@@ -528,6 +540,14 @@ fn read_result(dir: &Path, case: &Case) -> Result<CaseResult, SweepError> {
     let s: SummaryFields = serde_json::from_str(&text)
         .map_err(|e| input(format!("{}: not a run summary: {e}", path.display())))?;
     let f = |v: Option<f64>| v.unwrap_or(f64::NAN);
+    let magnitude = match (s.mean_load_magnitude_n, s.max_load_magnitude_n) {
+        (Some(mean_n), Some(max_n)) => Some(analysis::LoadMagnitude {
+            mean_n,
+            mean_engaged_n: s.mean_load_magnitude_engaged_n,
+            max_n,
+        }),
+        _ => magnitude_from_history(dir, s.mean_window_s, s.engaged_window_s),
+    };
     Ok(CaseResult {
         case: case.name.clone(),
         values: [
@@ -536,6 +556,9 @@ fn read_result(dir: &Path, case: &Case) -> Result<CaseResult, SweepError> {
             f(s.max_resistance_n),
             f(s.mean_vertical_n),
             f(s.max_vertical_n),
+            f(magnitude.map(|m| m.mean_n)),
+            f(magnitude.and_then(|m| m.mean_engaged_n)),
+            f(magnitude.map(|m| m.max_n)),
             f(s.load_period_s),
             f(s.lindqvist_resistance_n),
             // From the case's scenario, so that summaries written before it was recorded
@@ -553,6 +576,23 @@ fn read_result(dir: &Path, case: &Case) -> Result<CaseResult, SweepError> {
         critical_stretch_tension: case.scenario.ice.s0_tension(),
         critical_stretch_compression: case.scenario.ice.s0_compression(),
     })
+}
+
+/// |F| statistics of a case written before the summary recorded them, from its
+/// `ice_load.csv` and the summary's windows; None without them.
+fn magnitude_from_history(
+    dir: &Path,
+    window: Option<[f64; 2]>,
+    engaged: Option<[f64; 2]>,
+) -> Option<analysis::LoadMagnitude> {
+    let cols = output::read_columns(&dir.join("ice_load.csv"), &["t_s", "fx_n", "fy_n", "fz_n"])?;
+    let [t, fx, fy, fz] = <[Vec<f64>; 4]>::try_from(cols).ok()?;
+    Some(analysis::load_magnitude(
+        &t,
+        [&fx, &fy, &fz],
+        window?,
+        engaged,
+    ))
 }
 
 pub(super) fn case_of<'a>(sweep: &'a Sweep, r: &CaseResult) -> Option<&'a Case> {

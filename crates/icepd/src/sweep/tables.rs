@@ -107,6 +107,9 @@ fn quantity_title(q: &str) -> &'static str {
         "max_resistance_n" => "max resistance (N)",
         "mean_vertical_n" => "mean vertical (N)",
         "max_vertical_n" => "max vertical (N)",
+        "mean_load_magnitude_n" => "mean |F| (N)",
+        "mean_load_magnitude_engaged_n" => "engaged mean |F| (N)",
+        "max_load_magnitude_n" => "max |F| (N)",
         "load_period_s" => "load period (s)",
         "lindqvist_resistance_n" => "Lindqvist (N)",
         "riska_resistance_n" => "Riska (N)",
@@ -116,11 +119,13 @@ fn quantity_title(q: &str) -> &'static str {
 }
 
 /// The results `sweep.md` shows after the comparisons with the formulas and references.
-const MD_QUANTITIES: [&str; 5] = [
+const MD_QUANTITIES: [&str; 7] = [
     "mean_resistance_engaged_n",
     "max_resistance_n",
     "mean_vertical_n",
     "max_vertical_n",
+    "mean_load_magnitude_engaged_n",
+    "max_load_magnitude_n",
     "load_period_s",
 ];
 
