@@ -107,9 +107,9 @@ fn quantity_title(q: &str) -> &'static str {
         "max_resistance_n" => "max resistance (N)",
         "mean_vertical_n" => "mean vertical (N)",
         "max_vertical_n" => "max vertical (N)",
-        "mean_load_magnitude_n" => "mean |F| (N)",
-        "mean_load_magnitude_engaged_n" => "engaged mean |F| (N)",
-        "max_load_magnitude_n" => "max |F| (N)",
+        "mean_load_magnitude_n" => "mean load magnitude (N)",
+        "mean_load_magnitude_engaged_n" => "engaged mean load magnitude (N)",
+        "max_load_magnitude_n" => "max load magnitude (N)",
         "load_period_s" => "load period (s)",
         "lindqvist_resistance_n" => "Lindqvist (N)",
         "riska_resistance_n" => "Riska (N)",
@@ -168,7 +168,7 @@ pub fn md_text(
         ));
     }
     s.push_str(
-        "\nResistance: the longitudinal ice load on the structure (−Fx); means over the icebreaking window (first contact to the end of the run), and the engaged mean once the whole waterline breadth is in the ice (first contact + the structure's waterline entrance length / speed; — for a run too short, or recorded before it was); Lindqvist without the submersion term; Riska (Finnish-Swedish Ice Class Rules) with `ship.bow_length_m` and `ship.parallel_length_m`. Relative differences are (icepd − other)/other.\n\n",
+        "\nResistance: the longitudinal ice load on the structure (−Fx); means over the icebreaking window (first contact to the end of the run), and the engaged mean once the whole waterline breadth is in the ice (first contact + the structure's waterline entrance length / speed; — for a run too short, or recorded before it was); Lindqvist without the submersion term; Riska (Finnish-Swedish Ice Class Rules) with `ship.bow_length_m` and `ship.parallel_length_m`. Load magnitude: |F| of the whole ice load vector (resistance, lateral and vertical). Relative differences are (icepd − other)/other.\n\n",
     );
     let mut head: Vec<String> = sweep.varied.iter().map(|k| format!("`{k}`")).collect();
     head.push("mean resistance (N)".into());
