@@ -234,26 +234,47 @@ fn invalid(msg: impl Into<String>) -> io::Error {
 /// The named columns of a CSV written by [`CsvWriter`] (a header line, then numbers), one
 /// `Vec` per name in the order asked; rows where one of them is missing or not a number (a
 /// torn last line) are skipped. `None` if the file is unreadable or lacks a column.
-pub fn read_columns(path: &Path, names: &[&str]) -> Option<Vec<Vec<f64>>> {
+pub fn read_columns<const N: usize>(path: &Path, names: [&str; N]) -> Option<[Vec<f64>; N]> {
     let text = std::fs::read_to_string(path).ok()?;
     let mut lines = text.lines();
     let head: Vec<&str> = lines.next()?.split(',').collect();
-    let idx: Vec<usize> = names
-        .iter()
-        .map(|n| head.iter().position(|h| h == n))
-        .collect::<Option<_>>()?;
-    let mut cols = vec![Vec::new(); names.len()];
+    let mut idx = [0usize; N];
+    for (i, n) in idx.iter_mut().zip(names) {
+        *i = head.iter().position(|h| *h == n)?;
+    }
+    let mut cols: [Vec<f64>; N] = std::array::from_fn(|_| Vec::new());
     for l in lines {
         let cells: Vec<&str> = l.split(',').collect();
-        let row: Option<Vec<f64>> = idx
-            .iter()
-            .map(|&i| cells.get(i).and_then(|c| c.parse::<f64>().ok()))
-            .collect();
-        if let Some(row) = row {
+        let mut row = [0.0; N];
+        let whole = idx.iter().zip(&mut row).all(|(&i, v)| {
+            match cells.get(i).and_then(|c| c.parse::<f64>().ok()) {
+                Some(x) => {
+                    *v = x;
+                    true
+                }
+                None => false,
+            }
+        });
+        if whole {
             for (c, v) in cols.iter_mut().zip(row) {
                 c.push(v);
             }
         }
     }
     Some(cols)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn read_columns_takes_named_columns_and_skips_a_torn_row() {
+        let p = std::env::temp_dir().join(format!("icepd-read-columns-{}.csv", std::process::id()));
+        std::fs::write(&p, "t_s,a,b\n0,1,2\n0.5,3,4\n1,5").unwrap();
+        let [b, t] = read_columns(&p, ["b", "t_s"]).unwrap();
+        assert_eq!((b, t), (vec![2.0, 4.0], vec![0.0, 0.5]));
+        assert!(read_columns(&p, ["t_s", "c"]).is_none(), "no column c");
+        std::fs::remove_file(&p).unwrap();
+    }
 }

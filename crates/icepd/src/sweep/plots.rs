@@ -33,9 +33,7 @@ pub(super) fn write_plots(
     for r in results {
         let Some(c) = case_of(sweep, r) else { continue };
         let path = Sweep::case_dir(out, c).join("ice_load.csv");
-        if let Some([t, f]) = output::read_columns(&path, &["t_s", "resistance_n"])
-            .and_then(|c| <[Vec<f64>; 2]>::try_from(c).ok())
-        {
+        if let Some([t, f]) = output::read_columns(&path, ["t_s", "resistance_n"]) {
             let mn = f.iter().map(|v| v / 1e6).collect();
             series.push(Series::new(c.label.clone(), t, mn));
         }

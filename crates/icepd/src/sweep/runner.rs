@@ -585,8 +585,8 @@ fn magnitude_from_history(
     window: Option<[f64; 2]>,
     engaged: Option<[f64; 2]>,
 ) -> Option<analysis::LoadMagnitude> {
-    let cols = output::read_columns(&dir.join("ice_load.csv"), &["t_s", "fx_n", "fy_n", "fz_n"])?;
-    let [t, fx, fy, fz] = <[Vec<f64>; 4]>::try_from(cols).ok()?;
+    let [t, fx, fy, fz] =
+        output::read_columns(&dir.join("ice_load.csv"), ["t_s", "fx_n", "fy_n", "fz_n"])?;
     Some(analysis::load_magnitude(
         &t,
         [&fx, &fy, &fz],
