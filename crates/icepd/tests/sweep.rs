@@ -630,6 +630,35 @@ fn tables_and_fits_hold_the_case_results() {
     assert_eq!(fit_rows[1][4].parse::<f64>().unwrap(), f.slope);
     assert_eq!(linear_fit(&x, &y).unwrap(), f);
 
+    // spread.csv: the two cases' mean resistances, their mean and sample sd in closed form
+    // (for two values sd = |a − b| / √2), the change from the first to the second.
+    let sp = csv_rows(&out.join("spread.csv"));
+    assert_eq!(
+        sp[0],
+        [
+            "quantity",
+            "n",
+            "mean",
+            "sd",
+            "min",
+            "max",
+            "first",
+            "last",
+            "largest_change_from_first"
+        ]
+    );
+    let m = sp
+        .iter()
+        .find(|r| r[0] == "mean_resistance_n")
+        .expect("spread of the mean resistance");
+    let v = |i: usize| m[i].parse::<f64>().unwrap();
+    assert_eq!(m[1], "2");
+    assert!((v(2) - 0.5 * (y[0] + y[1])).abs() < 1e-9 * y[0]);
+    assert!((v(3) - (y[1] - y[0]).abs() / 2f64.sqrt()).abs() < 1e-9 * y[0]);
+    assert_eq!((v(4), v(5)), (y[0].min(y[1]), y[0].max(y[1])));
+    assert_eq!((v(6), v(7)), (y[0], y[1]));
+    assert!((v(8) - (y[1] - y[0]) / y[0]).abs() < 1e-12);
+
     // The Markdown table: a row per case with the relative differences.
     let md = std::fs::read_to_string(out.join("sweep.md")).unwrap();
     let mean0: f64 = rows[1][col(&rows, "mean_resistance_n")].parse().unwrap();
@@ -655,6 +684,18 @@ fn tables_and_fits_hold_the_case_results() {
     );
     assert!(md.contains("made-up: mean resistance (N)"), "{md}");
     assert!(md.contains("## Linear fits"), "{md}");
+    let spread_line = md
+        .lines()
+        .find(|l| l.starts_with("| mean resistance (N) | 2 |"))
+        .unwrap_or_else(|| panic!("no spread row in\n{md}"));
+    assert!(
+        spread_line.ends_with(&format!(
+            "| {:+.1} % | {:+.1} % |",
+            100.0 * (y[1] - y[0]) / y[0],
+            100.0 * (y[1] - y[0]) / y[0]
+        )),
+        "{spread_line}"
+    );
     for png in ["plots/mean_load.png", "plots/load_histories.png"] {
         let bytes = std::fs::read(out.join(png)).unwrap();
         assert_eq!(&bytes[1..4], b"PNG", "{png}");

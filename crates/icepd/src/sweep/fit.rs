@@ -51,6 +51,52 @@ pub fn linear_fit(x: &[f64], y: &[f64]) -> Option<LinearFit> {
     })
 }
 
+/// How a result spreads over a sweep's cases: what a reader needs to judge a claim such as
+/// "changes by less than ±10%" (about the mean, or from the first case) or to compare a trend
+/// with the run-to-run scatter of an ensemble.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Spread {
+    /// Finite values used.
+    pub n: usize,
+    pub mean: f64,
+    /// Sample standard deviation (n − 1 in the denominator).
+    pub sd: f64,
+    pub min: f64,
+    pub max: f64,
+    /// The first and last finite values, in case order.
+    pub first: f64,
+    pub last: f64,
+    /// The value farthest from the first, as (value − first) / first.
+    pub largest_change_from_first: f64,
+}
+
+/// The spread of the finite `values` (in case order); `None` with fewer than two.
+pub fn spread(values: &[f64]) -> Option<Spread> {
+    let v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
+    let n = v.len();
+    if n < 2 {
+        return None;
+    }
+    let mean = v.iter().sum::<f64>() / n as f64;
+    let sd = (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt();
+    let (first, last) = (v[0], v[n - 1]);
+    let farthest = v
+        .iter()
+        .copied()
+        .max_by(|a, b| (a - first).abs().total_cmp(&(b - first).abs()))
+        .unwrap_or(first);
+    Some(Spread {
+        n,
+        mean,
+        sd,
+        min: v.iter().copied().fold(f64::INFINITY, f64::min),
+        max: v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        first,
+        last,
+        largest_change_from_first: (farthest - first) / first,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -81,5 +127,21 @@ mod tests {
         // Non-finite points are left out.
         let f = linear_fit(&[0.0, 1.0, 2.0], &[1.0, f64::NAN, 5.0]).unwrap();
         assert_eq!((f.slope, f.intercept, f.n), (2.0, 1.0, 2));
+    }
+
+    #[test]
+    fn spread_of_known_values() {
+        // 47, 48, 52, 46, 47: mean 48, deviations (−1, 0, 4, −2, −1), Σd² = 22,
+        // sd = √(22/4) = 2.34521…; farthest from the first (47) is 52: +5/47.
+        let s = spread(&[47.0, 48.0, f64::NAN, 52.0, 46.0, 47.0]).unwrap();
+        assert_eq!(s.n, 5);
+        assert!((s.mean - 48.0).abs() < 1e-12);
+        assert!((s.sd - 5.5f64.sqrt()).abs() < 1e-12, "{s:?}");
+        assert_eq!((s.min, s.max, s.first, s.last), (46.0, 52.0, 47.0, 47.0));
+        assert!((s.largest_change_from_first - 5.0 / 47.0).abs() < 1e-12);
+        // A fall farther than any rise is the largest change, with its sign.
+        let s = spread(&[10.0, 11.0, 7.0]).unwrap();
+        assert!((s.largest_change_from_first + 0.3).abs() < 1e-12);
+        assert!(spread(&[1.0, f64::NAN]).is_none());
     }
 }

@@ -37,7 +37,8 @@
 //! [`crate::PHYSICS_REVISION`], and its `scenario.resolved.toml` matches the case, so a rerun on
 //! the same DIR runs only what is missing; an unfinished case with a checkpoint of its scenario
 //! continues from there ([`CaseState`]). Outputs:
-//! `DIR/sweep.csv`, `DIR/sweep.md`, `DIR/fit.csv` (when fits are asked),
+//! `DIR/sweep.csv`, `DIR/sweep.md`, `DIR/fit.csv` (when fits are asked), `DIR/spread.csv`
+//! (mean, sd, extremes and change from the first case of the headline loads; two or more cases),
 //! `DIR/plots/mean_load.png`, `DIR/plots/load_histories.png` and a copy of the sweep file,
 //! `DIR/sweep.toml`.
 

@@ -129,6 +129,54 @@ const MD_QUANTITIES: [&str; 7] = [
     "load_period_s",
 ];
 
+/// The results whose spread over the cases `sweep.md` and `spread.csv` give.
+pub const SPREAD_QUANTITIES: [&str; 4] = [
+    "mean_resistance_n",
+    "mean_resistance_engaged_n",
+    "max_resistance_n",
+    "mean_load_magnitude_engaged_n",
+];
+
+/// The spread of each of [`SPREAD_QUANTITIES`] over the finished cases (in case order), for
+/// those with at least two finite values.
+pub fn spreads(results: &[CaseResult]) -> Vec<(&'static str, Spread)> {
+    SPREAD_QUANTITIES
+        .iter()
+        .filter_map(|q| {
+            let v: Vec<f64> = results.iter().map(|r| r.get(q)).collect();
+            spread(&v).map(|s| (*q, s))
+        })
+        .collect()
+}
+
+/// Percent with sign, one decimal.
+fn pct(x: f64) -> String {
+    if x.is_finite() {
+        format!("{:+.1} %", 100.0 * x)
+    } else {
+        "—".into()
+    }
+}
+
+/// The text of `spread.csv`.
+pub fn spread_csv_text(spreads: &[(&str, Spread)]) -> String {
+    let mut s = String::from("quantity,n,mean,sd,min,max,first,last,largest_change_from_first\n");
+    for (q, v) in spreads {
+        s.push_str(&format!(
+            "{q},{},{},{},{},{},{},{},{}\n",
+            v.n,
+            num(v.mean),
+            num(v.sd),
+            num(v.min),
+            num(v.max),
+            num(v.first),
+            num(v.last),
+            num(v.largest_change_from_first)
+        ));
+    }
+    s
+}
+
 /// The text of `sweep.md`.
 pub fn md_text(
     sweep: &Sweep,
@@ -255,6 +303,26 @@ pub fn md_text(
             ));
         }
     }
+    let spreads = spreads(results);
+    if !spreads.is_empty() {
+        s.push_str("\n## Spread over the cases\n\n");
+        s.push_str("Over the finished cases, in case order: the mean, the sample standard deviation, the extremes relative to the mean, and the change from the first case to the last and to the case farthest from it.\n\n");
+        s.push_str("| quantity | cases | mean | sd | sd / mean | min vs mean | max vs mean | last vs first | largest change from the first |\n|---|---|---|---|---|---|---|---|---|\n");
+        for (q, v) in &spreads {
+            s.push_str(&format!(
+                "| {} | {} | {} | {} | {:.1} % | {} | {} | {} | {} |\n",
+                quantity_title(q),
+                v.n,
+                md_num(v.mean),
+                md_num(v.sd),
+                100.0 * v.sd / v.mean,
+                rel(v.min, v.mean),
+                rel(v.max, v.mean),
+                rel(v.last, v.first),
+                pct(v.largest_change_from_first)
+            ));
+        }
+    }
     if !stale.is_empty() {
         s.push_str(&format!(
             "\nComputed by code of another physics revision than this build's ({}), taken as they are (`--accept-stale`): {}.\n",
@@ -317,6 +385,10 @@ pub(super) fn write_tables(
     w("sweep.md", md_text(sweep, results, fits, missing, stale))?;
     if !fits.is_empty() {
         w("fit.csv", fit_csv_text(fits))?;
+    }
+    let spreads = spreads(results);
+    if !spreads.is_empty() {
+        w("spread.csv", spread_csv_text(&spreads))?;
     }
     Ok(())
 }
