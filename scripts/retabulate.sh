@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Rewrites the tables and plots of the committed studies under docs/results/ from their cases'
 # files (summary.json, ice_load.csv), with the current build: sweep.csv, sweep.md, fit.csv,
-# spread.csv and plots/. Runs no case: each study is given a `--case` for every case folder
-# it holds that has a summary.json, and `--accept-stale` takes cases of another physics
-# revision as they are. The `--set`s are those the cases ran with (sweep.md's "Every case").
+# spread.csv and plots/. Runs no case (`icepd sweep --tables-only`); `--accept-stale` takes
+# cases of another physics revision as they are. The `--set`s are those the cases ran with
+# (sweep.md's "Every case").
 #
 #   scripts/retabulate.sh [STUDY…]     # default: every study below
 #
@@ -54,12 +54,9 @@ for study in "${studies[@]}"; do
     copied=1
   fi
   args=()
-  for c in "$dir"/cases/*/summary.json; do
-    args+=(--case "$(basename "$(dirname "$c")")")
-  done
   for s in ${SETS[$study]:-}; do args+=(--set "$s"); done
-  echo "== $study (${#args[@]} arguments)"
-  "$B" sweep "sweeps/$sweep.toml" --out "$dir" --accept-stale "${args[@]}"
+  echo "== $study ${args[*]}"
+  "$B" sweep "sweeps/$sweep.toml" --out "$dir" --tables-only --accept-stale "${args[@]}"
   cleanup
   copied=
 done

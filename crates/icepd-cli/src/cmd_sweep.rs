@@ -24,6 +24,10 @@ pub struct SweepArgs {
     /// Check every case and list them, run nothing.
     #[arg(long)]
     pub check: bool,
+    /// Run no case: rewrite sweep.csv, sweep.md, fit.csv, spread.csv and the plots from the
+    /// cases already finished in the folder (say, while others are still running elsewhere).
+    #[arg(long, conflicts_with_all = ["cases", "check", "jobs"])]
+    pub tables_only: bool,
     /// Accept a time step above the stable limit.
     #[arg(long)]
     pub force: bool,
@@ -73,6 +77,7 @@ pub fn run(a: &SweepArgs) -> Result<()> {
     let opts = RunOptions {
         jobs: a.jobs,
         only: a.cases.clone(),
+        tables_only: a.tables_only,
         force: a.force,
         accept_stale: a.accept_stale,
         info: crate::cmd_run::run_info(),

@@ -463,6 +463,24 @@ fn sweep_with_an_unknown_key_path_exits_2_names_it_and_writes_nothing() {
     let (code, _, err) = check(&["--case", "thickness_m=9"]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("--case thickness_m=9: no such case"), "{err}");
+    // --tables-only runs nothing, so it takes no --case.
+    let (code, _, err) = icepd(
+        &[
+            "sweep",
+            "ok.toml",
+            "--out",
+            "o",
+            "--tables-only",
+            "--case",
+            "thickness_m=0.5",
+        ],
+        &d,
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("--tables-only") && err.contains("--case"),
+        "{err}"
+    );
     assert!(!d.join("o").exists());
 }
 
@@ -479,10 +497,29 @@ fn shipped_sweeps_are_valid() {
         }
     }
     assert_eq!(
-        n, 8,
-        "the paper's five studies, Case II read with both strengths held, and thickness and speed with the full model"
+        n, 9,
+        "the paper's five studies, Case II read with both strengths held, thickness and speed with the full model, the scatter ensemble"
     );
     let load = |f: &str| icepd::sweep::Sweep::load(&root.join("sweeps").join(f)).unwrap();
+    // The scatter ensemble: eight cases of one physics, the start gap through one coarse
+    // lattice spacing (0.25 m), the first the paper's 5.1 case itself.
+    let scatter = load("icepd-scatter-start-gap.toml");
+    let gaps: Vec<f64> = scatter
+        .cases
+        .iter()
+        .map(|c| c.scenario.structure.start_gap_m)
+        .collect();
+    assert_eq!(gaps.len(), 8);
+    assert_eq!(gaps[0], 0.1);
+    assert!(
+        (gaps[7] + 0.03125 - gaps[0] - 0.25).abs() < 1e-12,
+        "{gaps:?}"
+    );
+    for c in &scatter.cases {
+        let mut sc = c.scenario.clone();
+        sc.structure.start_gap_m = scatter.cases[0].scenario.structure.start_gap_m;
+        assert!(sc.same_run_as(&scatter.cases[0].scenario), "{}", c.name);
+    }
     // The full-model sweeps vary the same keys over the full model's base.
     for (full, published) in [
         ("icepd-5.2-thickness.toml", "paper-5.2-thickness.toml"),

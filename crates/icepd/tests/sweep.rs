@@ -481,6 +481,18 @@ fn case_filter_runs_part_and_jobs_do_not_change_results() {
         md.contains("Not finished") && md.contains("thickness_m=0.6"),
         "{md}"
     );
+    // Tables only: nothing runs, the tables are written again from the finished case.
+    std::fs::remove_file(out.join("sweep.csv")).unwrap();
+    let tables = RunOptions {
+        tables_only: true,
+        ..RunOptions::default()
+    };
+    let r = sweep::run(&s, &out, &tables, &quiet).unwrap();
+    assert!(r.ran.is_empty(), "{:?}", r.ran);
+    assert_eq!(r.skipped, ["thickness_m=0.8"]);
+    assert_eq!(r.missing, ["thickness_m=0.6"]);
+    assert_eq!(csv_rows(&out.join("sweep.csv")), rows);
+    assert!(!out.join("cases/thickness_m=0.6").exists());
     // The rest, two at a time (one case left, so one job runs it).
     let jobs2 = RunOptions {
         jobs: 2.min(rayon::current_num_threads()),

@@ -9,6 +9,9 @@ pub struct RunOptions<'a> {
     pub jobs: usize,
     /// Run only these cases (by name); empty: all. The tables cover every finished case.
     pub only: Vec<String>,
+    /// Run no case: only rewrite the tables and plots from the cases already finished (the
+    /// others are listed as without results).
+    pub tables_only: bool,
     /// Accept a time step above the stable limit.
     pub force: bool,
     /// Take cases computed by code of another physics revision as finished (they are listed
@@ -27,6 +30,7 @@ impl Default for RunOptions<'_> {
         RunOptions {
             jobs: 1,
             only: Vec::new(),
+            tables_only: false,
             force: false,
             accept_stale: false,
             info: RunInfo::default(),
@@ -327,7 +331,12 @@ pub fn run(
     threads_per_job(opts.jobs)?;
     check_case_names(sweep, &opts.only)?;
     // Every case must set up (lattice, structure placement, time step) before any runs.
-    for c in &sweep.cases {
+    let to_set_up = if opts.tables_only {
+        &[][..]
+    } else {
+        &sweep.cases[..]
+    };
+    for c in to_set_up {
         let sim =
             Simulation::new(&c.scenario).map_err(|e| input(format!("case {}: {e}", c.name)))?;
         if sim.dt > sim.stable_dt && !opts.force {
@@ -343,7 +352,7 @@ pub fn run(
     let mut stale = Vec::new();
     for c in &sweep.cases {
         let dir = Sweep::case_dir(out, c);
-        let selected = opts.only.is_empty() || opts.only.contains(&c.name);
+        let selected = !opts.tables_only && (opts.only.is_empty() || opts.only.contains(&c.name));
         match case_state(&dir, c)? {
             CaseState::Finished => skipped.push(c.name.clone()),
             CaseState::OtherRevision { revision } if opts.accept_stale => {
