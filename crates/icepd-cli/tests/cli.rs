@@ -501,23 +501,21 @@ fn shipped_sweeps_are_valid() {
         "the paper's five studies, Case II read with both strengths held, thickness and speed with the full model, the scatter ensemble"
     );
     let load = |f: &str| icepd::sweep::Sweep::load(&root.join("sweeps").join(f)).unwrap();
-    // The scatter ensemble: eight cases of one physics, the start gap through one coarse
-    // lattice spacing (0.25 m), the first the paper's 5.1 case itself.
-    let scatter = load("icepd-scatter-start-gap.toml");
-    let gaps: Vec<f64> = scatter
+    // The scatter ensemble: eight cases of one physics at the coarse pass, the track moved
+    // across half a lattice spacing (0.125 m), the first the paper's 5.1 case itself.
+    let scatter = load("icepd-scatter-track-offset.toml");
+    let offsets: Vec<f64> = scatter
         .cases
         .iter()
-        .map(|c| c.scenario.structure.start_gap_m)
+        .map(|c| c.scenario.structure.track_offset_m)
         .collect();
-    assert_eq!(gaps.len(), 8);
-    assert_eq!(gaps[0], 0.1);
-    assert!(
-        (gaps[7] + 0.03125 - gaps[0] - 0.25).abs() < 1e-12,
-        "{gaps:?}"
-    );
+    assert_eq!(offsets.len(), 8);
+    assert_eq!(offsets[0], 0.0);
+    assert!(offsets.iter().all(|o| o.abs() <= 0.125), "{offsets:?}");
     for c in &scatter.cases {
+        assert_eq!(c.scenario.ice.layers, 2);
         let mut sc = c.scenario.clone();
-        sc.structure.start_gap_m = scatter.cases[0].scenario.structure.start_gap_m;
+        sc.structure.track_offset_m = 0.0;
         assert!(sc.same_run_as(&scatter.cases[0].scenario), "{}", c.name);
     }
     // The full-model sweeps vary the same keys over the full model's base.
