@@ -493,6 +493,13 @@ fn case_filter_runs_part_and_jobs_do_not_change_results() {
     assert_eq!(r.missing, ["thickness_m=0.6"]);
     assert_eq!(csv_rows(&out.join("sweep.csv")), rows);
     assert!(!out.join("cases/thickness_m=0.6").exists());
+    // On a folder with no sweep in it: an input error, and no folder made.
+    let e = sweep::run(&s, &d.join("none"), &tables, &quiet).unwrap_err();
+    assert!(
+        e.is_input() && e.to_string().contains("--tables-only"),
+        "{e}"
+    );
+    assert!(!d.join("none").exists());
     // The rest, two at a time (one case left, so one job runs it).
     let jobs2 = RunOptions {
         jobs: 2.min(rayon::current_num_threads()),

@@ -330,6 +330,12 @@ pub fn run(
     let threads = rayon::current_num_threads();
     threads_per_job(opts.jobs)?;
     check_case_names(sweep, &opts.only)?;
+    if opts.tables_only && !out.join("cases").is_dir() {
+        return Err(input(format!(
+            "--tables-only: {} holds no cases of a sweep to tabulate",
+            out.display()
+        )));
+    }
     // Every case must set up (lattice, structure placement, time step) before any runs.
     let to_set_up = if opts.tables_only {
         &[][..]
