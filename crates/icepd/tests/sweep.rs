@@ -845,7 +845,7 @@ fn command_line_settings_apply_to_every_case() {
         assert_eq!(c.scenario.run.duration_s, 0.05);
     }
     assert_eq!(s.cases[1].scenario.ice.thickness_m, 0.8);
-    let md = sweep::md_text(&s, &[], &[], &[], &[]);
+    let md = sweep::md_text(&s, &[], &[], &[], &[], &[]);
     assert!(md.contains("`ice.layers = 2`"), "{md}");
     let varied = vec![sweep::parse_setting("ice.thickness_m=1.0").unwrap()];
     let e = Sweep::load_with(&p, &varied).unwrap_err().to_string();

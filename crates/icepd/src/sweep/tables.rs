@@ -182,6 +182,7 @@ pub fn md_text(
     sweep: &Sweep,
     results: &[CaseResult],
     fits: &[FitResult],
+    spreads: &[(&str, Spread)],
     missing: &[String],
     stale: &[String],
 ) -> String {
@@ -303,12 +304,11 @@ pub fn md_text(
             ));
         }
     }
-    let spreads = spreads(results);
     if !spreads.is_empty() {
         s.push_str("\n## Spread over the cases\n\n");
         s.push_str("Over the finished cases, in case order: the mean, the sample standard deviation, the extremes relative to the mean, and the change from the first case to the last and to the case farthest from it.\n\n");
         s.push_str("| quantity | cases | mean | sd | sd / mean | min vs mean | max vs mean | last vs first | largest change from the first |\n|---|---|---|---|---|---|---|---|---|\n");
-        for (q, v) in &spreads {
+        for (q, v) in spreads {
             s.push_str(&format!(
                 "| {} | {} | {} | {} | {:.1} % | {} | {} | {} | {} |\n",
                 quantity_title(q),
@@ -382,11 +382,14 @@ pub(super) fn write_tables(
             .map_err(io_err(format!("writing {}", out.join(name).display())))
     };
     w("sweep.csv", csv_text(sweep, results))?;
-    w("sweep.md", md_text(sweep, results, fits, missing, stale))?;
+    let spreads = spreads(results);
+    w(
+        "sweep.md",
+        md_text(sweep, results, fits, &spreads, missing, stale),
+    )?;
     if !fits.is_empty() {
         w("fit.csv", fit_csv_text(fits))?;
     }
-    let spreads = spreads(results);
     if !spreads.is_empty() {
         w("spread.csv", spread_csv_text(&spreads))?;
     }
