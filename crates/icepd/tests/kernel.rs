@@ -392,14 +392,25 @@ fn stable_time_step_matches_silling_askari_closed_form() {
 
 /// A 70 × 48 × 3 sheet torn by a velocity jump across x = 35 dx: runs `steps` Verlet steps.
 fn torn_sheet(steps: usize, kernel: Kernel) -> (PdBody, u64) {
+    torn_sheet_with(steps, kernel, SurfaceCorrection::Energy, |_| {})
+}
+
+/// [`torn_sheet`] with surface correction `sc` and `setup` applied to the body first.
+fn torn_sheet_with(
+    steps: usize,
+    kernel: Kernel,
+    sc: SurfaceCorrection,
+    setup: impl Fn(&mut PdBody),
+) -> (PdBody, u64) {
     let l = Lattice::new([70, 48, 3], DX, [0.0; 3]);
     let mut body = PdBody::new(
         l.clone(),
         Pmb::paper_ice(3.015 * DX),
         PartialVolume::Linear,
-        SurfaceCorrection::Energy,
+        sc,
     );
     assert_eq!(body.set_kernel(kernel), kernel);
+    setup(&mut body);
     let mut rng = Lcg(12345);
     for i in 0..l.len() {
         let [ix, iy, _] = l.coords(i);
@@ -441,8 +452,14 @@ fn results_are_bitwise_independent_of_the_thread_count() {
     );
     assert!(a.bonds_broken() > 0, "the test must break some bonds");
     assert!(a.bonds_broken() < total / 2);
-    assert_eq!(a.bonds_broken(), b.bonds_broken());
-    assert_eq!(a.bonds_intact(), b.bonds_intact());
+    assert_bitwise_equal(&a, &b, "1 and 2 threads");
+    assert_eq!(a.damage(), b.damage());
+}
+
+/// The fields of two bodies are the same bit for bit (`what` names the comparison).
+fn assert_bitwise_equal(a: &PdBody, b: &PdBody, what: &str) {
+    assert_eq!(a.bonds_broken(), b.bonds_broken(), "{what}: broken bonds");
+    assert_eq!(a.bonds_intact(), b.bonds_intact(), "{what}: intact bonds");
     for k in 0..3 {
         for (field, x, y) in [
             ("u", &a.u, &b.u),
@@ -453,10 +470,51 @@ fn results_are_bitwise_independent_of_the_thread_count() {
                 .iter()
                 .zip(&y[k])
                 .position(|(p, q)| p.to_bits() != q.to_bits());
-            assert!(diff.is_none(), "{field}[{k}] differs at particle {diff:?}");
+            assert!(
+                diff.is_none(),
+                "{what}: {field}[{k}] differs at particle {diff:?}"
+            );
         }
     }
-    assert_eq!(a.damage(), b.damage());
+}
+
+#[test]
+fn uniform_bond_factors_give_the_bits_of_the_per_bond_factors() {
+    // With corrections on, the AVX-512 kernel gives chunks whose ends all have the row's
+    // uniform correction factors one bond factor per row and offset; every bond must come out
+    // as the per-bond computation makes it, with and without the kernel's contact, for both
+    // corrections (the bending one scales the in-plane factors per layer). The sheet is torn
+    // apart, so the contact finds no pair; it is on to run the kernel built with it.
+    if Kernel::best() == Kernel::Portable {
+        println!("no SIMD kernel on this CPU/build: nothing to compare");
+        return;
+    }
+    let contact = Some(icepd::bonds::KernelContact {
+        k_sh: 5.0 * Pmb::paper_ice(3.015 * DX).micro_modulus() * DX.powi(3),
+        // As the ship runs set it: just inside the spacing at which a bond fails in
+        // compression (`contact::ice_ice_range`).
+        range: DX * (1.0 - Pmb::paper_ice(3.015 * DX).s0_compression),
+    });
+    for sc in [SurfaceCorrection::Energy, SurfaceCorrection::EnergyBending] {
+        for kc in [None, contact] {
+            let run = |uniform: bool| {
+                torn_sheet_with(200, Kernel::best(), sc, |b| {
+                    b.set_uniform_bond_factors(uniform);
+                    assert_eq!(b.set_kernel_contact(kc), kc.is_some());
+                })
+            };
+            let (a, total) = run(true);
+            let (b, _) = run(false);
+            println!(
+                "{sc:?}, kernel contact {}: {} of {total} bonds broken, {} pairs in contact",
+                kc.is_some(),
+                a.bonds_broken(),
+                a.kernel_contact_pairs
+            );
+            assert!(a.bonds_broken() > 50, "the test must break bonds");
+            assert_bitwise_equal(&a, &b, &format!("{sc:?}, contact {}", kc.is_some()));
+        }
+    }
 }
 
 #[test]

@@ -160,6 +160,9 @@ pub struct PdBody {
     kernel_contact: Option<KernelContact>,
     /// Nearest-neighbour pairs in contact at the last evaluation of the kernel.
     pub kernel_contact_pairs: u64,
+    /// Whether the AVX-512 kernel gives the chunks whose correction factors are uniform one
+    /// bond factor per row and offset (`avx512::Prepared`); off only to check that shortcut.
+    uniform_bond_factors: bool,
 }
 
 impl PdBody {
@@ -246,6 +249,7 @@ impl PdBody {
             kernel_contact_wanted: None,
             kernel_contact: None,
             kernel_contact_pairs: 0,
+            uniform_bond_factors: true,
         };
         if surface_correction != SurfaceCorrection::Off {
             let g = body.energy_correction_factors();
@@ -289,6 +293,15 @@ impl PdBody {
             .kernel_contact_wanted
             .filter(|_| self.kernel == Kernel::Avx512);
         self.kernel
+    }
+
+    /// With corrections on, the AVX-512 kernel computes the bond factor of a chunk of 16 bonds
+    /// once per row and offset where all their ends have the correction factors of the row's
+    /// middle (everywhere but within a horizon of the x ends), with the same bits the per-bond
+    /// computation gives. On by default; `false` evaluates every bond's factor, to check the
+    /// shortcut against it (`tests/kernel.rs`).
+    pub fn set_uniform_bond_factors(&mut self, on: bool) {
+        self.uniform_bond_factors = on;
     }
 
     /// Asks the bond kernel to evaluate the contact of broken nearest-neighbour bonds (`None`:
