@@ -106,6 +106,48 @@ pub struct SpecimenOptions {
     /// Partial volumes of neighbour cells cut by the horizon.
     #[arg(long, value_enum, default_value_t = OnOff::On)]
     pub partial_volume: OnOff,
+    /// Young's modulus E of the ice (Pa); the paper's 1.8 GPa.
+    #[arg(
+        long,
+        value_name = "PA",
+        allow_negative_numbers = true,
+        help_heading = "Ice"
+    )]
+    pub youngs_modulus: Option<f64>,
+    /// Critical stretch in tension s0t; the paper's 0.000625.
+    #[arg(
+        long,
+        value_name = "S0",
+        allow_negative_numbers = true,
+        help_heading = "Ice"
+    )]
+    pub critical_stretch_tension: Option<f64>,
+    /// Critical stretch in compression s0c (magnitude); the paper's 0.003133.
+    #[arg(
+        long,
+        value_name = "S0",
+        allow_negative_numbers = true,
+        help_heading = "Ice"
+    )]
+    pub critical_stretch_compression: Option<f64>,
+    /// Tensile strength (Pa) in place of --critical-stretch-tension: s0t = σt / E.
+    #[arg(
+        long,
+        value_name = "PA",
+        allow_negative_numbers = true,
+        help_heading = "Ice",
+        conflicts_with = "critical_stretch_tension"
+    )]
+    pub tensile_strength: Option<f64>,
+    /// Compressive strength (Pa) in place of --critical-stretch-compression: s0c = σc / E.
+    #[arg(
+        long,
+        value_name = "PA",
+        allow_negative_numbers = true,
+        help_heading = "Ice",
+        conflicts_with = "critical_stretch_compression"
+    )]
+    pub compressive_strength: Option<f64>,
 }
 
 #[derive(Args, Debug)]
@@ -140,6 +182,21 @@ impl SpecimenOptions {
             OnOff::On => icepd::lattice::PartialVolume::Linear,
             OnOff::Off => icepd::lattice::PartialVolume::Off,
         };
+        let e = self.youngs_modulus.unwrap_or(cfg.pmb.youngs_modulus);
+        cfg.pmb.youngs_modulus = e;
+        // A strength is converted at the modulus given, as `ice.*_strength_pa` in a scenario.
+        if let Some(s0) = self
+            .critical_stretch_tension
+            .or(self.tensile_strength.map(|s| s / e))
+        {
+            cfg.pmb.s0_tension = s0;
+        }
+        if let Some(s0) = self
+            .critical_stretch_compression
+            .or(self.compressive_strength.map(|s| s / e))
+        {
+            cfg.pmb.s0_compression = s0;
+        }
         cfg
     }
 }

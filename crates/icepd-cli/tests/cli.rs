@@ -35,6 +35,84 @@ fn bad_specimen_flag_exits_2_and_names_it() {
 }
 
 #[test]
+fn specimen_takes_the_ice_from_its_flags() {
+    let d = scratch("spec-ice");
+    // A strength is converted at the modulus given: s0c = 4.5 MPa / 3 GPa = 0.0015.
+    let (code, _, err) = icepd(
+        &[
+            "specimen",
+            "--load",
+            "compression",
+            "--dx",
+            "0.0175",
+            "--youngs-modulus",
+            "3e9",
+            "--compressive-strength",
+            "4.5e6",
+            "--critical-stretch-tension",
+            "0.0004",
+            "--out",
+            "o",
+        ],
+        &d,
+    );
+    assert_eq!(code, 0, "{err}");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("o/summary.json")).unwrap()).unwrap();
+    let m = &s["material"];
+    assert_eq!(m["youngs_modulus"].as_f64(), Some(3e9), "{m}");
+    assert!(
+        (m["s0_compression"].as_f64().unwrap() - 0.0015).abs() < 1e-15,
+        "{m}"
+    );
+    assert_eq!(m["s0_tension"].as_f64(), Some(0.0004), "{m}");
+    // Out of range: exit 2, the flag and the value named, nothing written.
+    for (flag, value, named) in [
+        (
+            "--critical-stretch-compression",
+            "0.2",
+            "critical-stretch-compression = 0.2",
+        ),
+        (
+            "--compressive-strength",
+            "1e12",
+            "critical-stretch-compression = 555",
+        ),
+        ("--youngs-modulus", "-1", "youngs-modulus = -1"),
+    ] {
+        let (code, _, err) = icepd(
+            &[
+                "specimen",
+                "--load",
+                "compression",
+                flag,
+                value,
+                "--out",
+                "bad",
+            ],
+            &d,
+        );
+        assert_eq!(code, 2, "{flag} {value}: {err}");
+        assert!(err.contains(named) && err.contains("must be in"), "{err}");
+        assert!(!d.join("bad").exists(), "nothing may be written");
+    }
+    // A stretch and the strength it would come from are one setting: clap refuses both.
+    let (code, _, err) = icepd(
+        &[
+            "specimen",
+            "--load",
+            "compression",
+            "--critical-stretch-compression",
+            "0.003",
+            "--compressive-strength",
+            "5e6",
+        ],
+        &d,
+    );
+    assert_eq!(code, 2, "{err}");
+}
+
+#[test]
 fn bad_scenario_exits_2_names_the_key_and_writes_nothing() {
     let d = scratch("scen");
     let text = icepd_cli::cmd_run::DEMO_TOML.replace("thickness_m = 0.75", "thickness_m = 0.0");

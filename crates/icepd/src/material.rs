@@ -3,6 +3,9 @@
 
 use std::f64::consts::PI;
 
+/// Largest critical stretch accepted (small-strain bond model; real ice fails below 1 %).
+pub const MAX_CRITICAL_STRETCH: f64 = 0.1;
+
 /// Spatial dimension of a peridynamic model.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Dim {

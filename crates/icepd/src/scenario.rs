@@ -158,8 +158,7 @@ pub struct IceConfig {
 /// Allowed strengths (Pa): ice is ~0.5–15 MPa; the range catches MPa typed as Pa.
 const STRENGTH_RANGE_PA: (f64, f64) = (1e4, 1e9);
 
-/// Largest critical stretch accepted (small-strain bond model; real ice fails below 1 %).
-const MAX_CRITICAL_STRETCH: f64 = 0.1;
+use crate::material::MAX_CRITICAL_STRETCH;
 
 impl IceConfig {
     /// Critical stretch in tension: `critical_stretch_tension`, else `tensile_strength_pa / E`,

@@ -11,7 +11,7 @@
 use crate::bonds::{PdBody, SurfaceCorrection};
 use crate::integrator::{self, Boundary, BoundaryGroups, DEFAULT_SAFETY};
 use crate::lattice::{Lattice, PartialVolume};
-use crate::material::Pmb;
+use crate::material::{Pmb, MAX_CRITICAL_STRETCH};
 use std::time::Instant;
 
 /// Experimental critical loads the paper compares against (N).
@@ -121,6 +121,26 @@ impl SpecimenConfig {
         if !(self.safety > 0.0 && self.safety <= 1.0) {
             return Err(format!("safety = {}: must be in (0, 1]", self.safety));
         }
+        let e = self.pmb.youngs_modulus;
+        if !(e.is_finite() && (1e6..=1e12).contains(&e)) {
+            return Err(format!(
+                "youngs-modulus = {e} Pa: must be in [1e6, 1e12] Pa"
+            ));
+        }
+        for (name, s0, strength) in [
+            ("critical-stretch-tension", self.pmb.s0_tension, "tensile"),
+            (
+                "critical-stretch-compression",
+                self.pmb.s0_compression,
+                "compressive",
+            ),
+        ] {
+            if !(s0.is_finite() && s0 > 0.0 && s0 <= MAX_CRITICAL_STRETCH) {
+                return Err(format!(
+                    "{name} = {s0} (given, or {strength}-strength / youngs-modulus): must be in (0, {MAX_CRITICAL_STRETCH}]"
+                ));
+            }
+        }
         for (k, name) in ["length", "width", "depth"].iter().enumerate() {
             let n = (self.size[k] / self.dx).round();
             if n < 2.0 {
@@ -192,6 +212,8 @@ pub struct SpecimenSummary {
     pub stop_reason: StopReason,
     /// Particles along the gauge (x) and across the section (y, z).
     pub lattice: [usize; 3],
+    /// The ice: E, ρ and the critical stretches the test ran with.
+    pub material: PmbSpec,
 }
 
 pub struct SpecimenResult {
@@ -371,6 +393,7 @@ pub fn run(cfg: &SpecimenConfig, mut progress: impl FnMut(&Progress)) -> Specime
         threads: rayon::current_num_threads(),
         stop_reason: reason,
         lattice: [lattice.nx - 2 * grip, lattice.ny, lattice.nz],
+        material: cfg.pmb.clone(),
     };
     SpecimenResult { summary, curve }
 }
