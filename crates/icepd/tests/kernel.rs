@@ -480,39 +480,36 @@ fn assert_bitwise_equal(a: &PdBody, b: &PdBody, what: &str) {
 
 #[test]
 fn uniform_bond_factors_give_the_bits_of_the_per_bond_factors() {
-    // With corrections on, the AVX-512 kernel gives chunks whose ends all have the row's
+    // With corrections on, both kernels give the bonds whose ends all have their rows'
     // uniform correction factors one bond factor per row and offset; every bond must come out
-    // as the per-bond computation makes it, with and without the kernel's contact, for both
-    // corrections (the bending one scales the in-plane factors per layer). The sheet is torn
-    // apart, so the contact finds no pair; it is on to run the kernel built with it.
-    if Kernel::best() == Kernel::Portable {
-        println!("no SIMD kernel on this CPU/build: nothing to compare");
-        return;
-    }
+    // as the per-bond computation makes it, for both corrections (the bending one scales the
+    // in-plane factors per layer), and on the AVX-512 kernel with and without its contact. The
+    // sheet is torn apart, so the contact finds no pair; it is on to run the kernel built with
+    // it.
     let contact = Some(icepd::bonds::KernelContact {
         k_sh: 5.0 * Pmb::paper_ice(3.015 * DX).micro_modulus() * DX.powi(3),
         // As the ship runs set it: just inside the spacing at which a bond fails in
         // compression (`contact::ice_ice_range`).
         range: DX * (1.0 - Pmb::paper_ice(3.015 * DX).s0_compression),
     });
+    let mut kernels = vec![(Kernel::Portable, None)];
+    if Kernel::best() != Kernel::Portable {
+        kernels.extend([(Kernel::best(), None), (Kernel::best(), contact)]);
+    }
     for sc in [SurfaceCorrection::Energy, SurfaceCorrection::EnergyBending] {
-        for kc in [None, contact] {
+        for &(kernel, kc) in &kernels {
             let run = |uniform: bool| {
-                torn_sheet_with(200, Kernel::best(), sc, |b| {
+                torn_sheet_with(200, kernel, sc, |b| {
                     b.set_uniform_bond_factors(uniform);
                     assert_eq!(b.set_kernel_contact(kc), kc.is_some());
                 })
             };
             let (a, total) = run(true);
             let (b, _) = run(false);
-            println!(
-                "{sc:?}, kernel contact {}: {} of {total} bonds broken, {} pairs in contact",
-                kc.is_some(),
-                a.bonds_broken(),
-                a.kernel_contact_pairs
-            );
+            let what = format!("{sc:?}, {}, kernel contact {}", kernel.name(), kc.is_some());
+            println!("{what}: {} of {total} bonds broken", a.bonds_broken());
             assert!(a.bonds_broken() > 50, "the test must break bonds");
-            assert_bitwise_equal(&a, &b, &format!("{sc:?}, contact {}", kc.is_some()));
+            assert_bitwise_equal(&a, &b, &what);
         }
     }
 }

@@ -271,7 +271,7 @@ struct RowOffset {
     oi: u32,
     /// With corrections and the series kernel: the chunks [c_lo, c_hi) of the row whose near
     /// and far ends all lie where the correction factors are uniform
-    /// ([`Prepared::uniform`]), and their bond factor, the same bits `correction` gives each
+    /// (`PdBody::uniform_correction_ranges`), and their bond factor, the same bits `correction` gives each
     /// of their lanes.
     uniform_chunks: (u32, u32),
     g_uniform: f32,
@@ -378,43 +378,11 @@ unsafe fn flush(ctx: &KernelCtx, pending: &[Pending], broken: &mut Vec<(u32, u32
 }
 
 /// What the kernel needs of the body beyond its fields, made once per step: the order of the
-/// offsets, for small critical stretches the series constants, and with corrections on the
-/// stretches of each row where they are uniform.
+/// offsets and, for small critical stretches, the series constants.
 pub(super) struct Prepared {
     order: Vec<usize>,
     /// Per offset; empty when the critical stretches are too large for the series.
     series: Vec<SeriesConst>,
-    /// Per row, with corrections on (empty otherwise): the x range [lo, hi) around the middle
-    /// of the row in which the particles' correction factors (g_x, g_y, g_z) are those of the
-    /// middle particle, bit for bit. They differ only within a horizon of the x ends, so a
-    /// chunk whose near and far ends both lie in the ranges of their rows has one bond factor
-    /// for all its lanes, computed once per row and offset ([`RowOffset::g_uniform`]).
-    uniform: Vec<(u32, u32)>,
-}
-
-/// The range [lo, hi) around the middle of `g`'s row in which all three factors equal the
-/// middle particle's.
-fn uniform_range(g: [&[f32]; 3]) -> (u32, u32) {
-    let n = g[0].len();
-    if n == 0 {
-        return (0, 0);
-    }
-    let mid = n / 2;
-    let m = [
-        g[0][mid].to_bits(),
-        g[1][mid].to_bits(),
-        g[2][mid].to_bits(),
-    ];
-    let same = |x: usize| (0..3).all(|k| g[k][x].to_bits() == m[k]);
-    let mut lo = mid;
-    while lo > 0 && same(lo - 1) {
-        lo -= 1;
-    }
-    let mut hi = mid + 1;
-    while hi < n && same(hi) {
-        hi += 1;
-    }
-    (lo as u32, hi as u32)
 }
 
 impl Prepared {
@@ -455,23 +423,7 @@ impl Prepared {
         for (k, &oi) in same.iter().enumerate() {
             order.insert((k * spacing).min(order.len()), oi);
         }
-        let uniform =
-            if b.surface_correction != super::SurfaceCorrection::Off && b.uniform_bond_factors {
-                let nx = b.lattice.nx;
-                (0..b.lattice.rows())
-                    .map(|r| {
-                        let x = r * nx..(r + 1) * nx;
-                        uniform_range([&b.corr[0][x.clone()], &b.corr[1][x.clone()], &b.corr[2][x]])
-                    })
-                    .collect()
-            } else {
-                Vec::new()
-            };
-        Prepared {
-            order,
-            series,
-            uniform,
-        }
+        Prepared { order, series }
     }
 
     /// Whether the series kernel runs (the critical stretches are small enough).
@@ -540,8 +492,8 @@ pub(super) unsafe fn rows<const CORR: bool, const SERIES: bool, const CONTACT: b
                     continue;
                 }
                 let rj = jy + ny * jz as usize;
-                let (uniform_chunks, g_uniform) = if CORR && SERIES && !prep.uniform.is_empty() {
-                    uniform_chunks(prep, &g, o, ri, rj, nx)
+                let (uniform_chunks, g_uniform) = if CORR && SERIES && !ctx.uniform.is_empty() {
+                    uniform_chunks(ctx.uniform, &g, o, ri, rj, nx)
                 } else {
                     ((0, 0), 1.0)
                 };
@@ -669,24 +621,22 @@ pub(super) unsafe fn rows<const CORR: bool, const SERIES: bool, const CONTACT: b
 /// `correction` on the broadcast factors, so each lane gets the bits it would get on its own.
 #[inline(always)]
 unsafe fn uniform_chunks(
-    prep: &Prepared,
+    uniform: &[(u32, u32)],
     g: &[*const f32; 3],
     o: &OffsetConst,
     ri: usize,
     rj: usize,
     nx: usize,
 ) -> ((u32, u32), f32) {
-    let (li, hi_i) = prep.uniform[ri];
-    let (lj, hj) = prep.uniform[rj];
-    let d = o.d[0] as i64;
-    // Lanes 16c..16c+16 with 16c ≥ lo and 16c + 16 ≤ hi, for the near ends and (shifted by d)
-    // the far ends.
-    let lo = (li as i64).max(lj as i64 - d).max(0);
-    let hi = (hi_i as i64).min(hj as i64 - d);
-    let (c_lo, c_hi) = ((lo + 15) / 16, hi.max(0) / 16);
+    let Some((lo, hi)) = super::uniform_lanes(uniform, ri, rj, o.d[0], 0, nx) else {
+        return ((0, 0), 1.0);
+    };
+    // Lanes 16c..16c+16 with 16c ≥ lo and 16c + 16 ≤ hi.
+    let (c_lo, c_hi) = (lo.div_ceil(16), hi / 16);
     if c_hi <= c_lo {
         return ((0, 0), 1.0);
     }
+    let (li, lj) = (uniform[ri].0, uniform[rj].0);
     let at = |r: usize, x: u32, k: usize| *g[k].add(r * nx + x as usize);
     let gi = [0, 1, 2].map(|k| _mm512_set1_ps(at(ri, li, k)));
     let gj = [0, 1, 2].map(|k| _mm512_set1_ps(at(rj, lj, k)));

@@ -618,6 +618,29 @@ impl PdBody {
         e
     }
 
+    /// Per lattice row, with corrections on and [`PdBody::set_uniform_bond_factors`] (empty
+    /// otherwise): the x range around the middle of the row in which the correction factors
+    /// (g_x, g_y, g_z) are the middle particle's, bit for bit. They differ only within a
+    /// horizon of the x ends, so bonds whose two ends lie in their rows' ranges share one bond
+    /// factor per row and offset, which the kernels compute once. Made once per step from
+    /// `corr`, which is public.
+    fn uniform_correction_ranges(&self) -> Vec<(u32, u32)> {
+        if self.surface_correction == SurfaceCorrection::Off || !self.uniform_bond_factors {
+            return Vec::new();
+        }
+        let nx = self.lattice.nx;
+        (0..self.lattice.rows())
+            .map(|r| {
+                let x = r * nx..(r + 1) * nx;
+                uniform_range([
+                    &self.corr[0][x.clone()],
+                    &self.corr[1][x.clone()],
+                    &self.corr[2][x],
+                ])
+            })
+            .collect()
+    }
+
     /// Evaluates the bond forces into `self.force` (overwriting it) and breaks bonds whose
     /// stretch leaves [−s0c, s0t] (Eq. 6: a bond carries no force from the step it breaks).
     pub fn compute_bond_forces(&mut self) -> BondStats {
@@ -638,6 +661,7 @@ impl PdBody {
         let mut newly: Vec<Vec<(u32, u32)>> = Vec::new();
         #[cfg(all(target_arch = "x86_64", not(feature = "f64")))]
         let prep = (self.kernel == Kernel::Avx512).then(|| avx512::Prepared::new(self));
+        let uniform = self.uniform_correction_ranges();
         for colour in 0..2 {
             let ctx = KernelCtx {
                 body: self,
@@ -646,6 +670,7 @@ impl PdBody {
                 dptr,
                 #[cfg(all(target_arch = "x86_64", not(feature = "f64")))]
                 prep: prep.as_ref(),
+                uniform: &uniform,
             };
             let per_chunk: Vec<(Vec<(u32, u32)>, u64)> = (0..nchunks)
                 .into_par_iter()
@@ -708,8 +733,62 @@ struct KernelCtx<'a> {
     /// The AVX-512 kernel's offset order and constants, made once per step (not per chunk).
     #[cfg(all(target_arch = "x86_64", not(feature = "f64")))]
     prep: Option<&'a avx512::Prepared>,
+    /// [`PdBody::uniform_correction_ranges`], made once per step; empty without corrections.
+    uniform: &'a [(u32, u32)],
 }
 unsafe impl Sync for KernelCtx<'_> {}
+
+/// The range [lo, hi) of x about the middle of a row of `g` (its three factors) in which all
+/// three equal the middle particle's, bit for bit.
+fn uniform_range(g: [&[Real]; 3]) -> (u32, u32) {
+    let n = g[0].len();
+    if n == 0 {
+        return (0, 0);
+    }
+    let mid = n / 2;
+    let m = [g[0][mid], g[1][mid], g[2][mid]].map(|v| v.to_bits());
+    let same = |x: usize| (0..3).all(|k| g[k][x].to_bits() == m[k]);
+    let mut lo = mid;
+    while lo > 0 && same(lo - 1) {
+        lo -= 1;
+    }
+    let mut hi = mid + 1;
+    while hi < n && same(hi) {
+        hi += 1;
+    }
+    (lo as u32, hi as u32)
+}
+
+/// The x range [lo, hi) within [x0, x1) of the bonds from row `ri` to row `rj` at x offset `d`
+/// whose near ends and far ends (x + d) all lie in their rows' uniform ranges; None if empty.
+#[inline]
+fn uniform_lanes(
+    uniform: &[(u32, u32)],
+    ri: usize,
+    rj: usize,
+    d: i32,
+    x0: usize,
+    x1: usize,
+) -> Option<(usize, usize)> {
+    let ((li, hi_i), (lj, hj)) = (uniform[ri], uniform[rj]);
+    let d = d as i64;
+    let lo = (li as i64).max(lj as i64 - d).max(x0 as i64);
+    let hi = (hi_i as i64).min(hj as i64 - d).min(x1 as i64);
+    (hi > lo).then_some((lo as usize, hi as usize))
+}
+
+/// The directional bond factor G = ½ a_x a_y a_z / √(Σ n_k² Π_{l≠k} a_l²), a = g_i + g_j, of
+/// the portable kernel: one expression for its per-bond and its per-row (uniform) use, so both
+/// give the same bits.
+#[inline(always)]
+fn bond_factor_lane(n2: [Real; 3], gi: [Real; 3], gj: [Real; 3]) -> Real {
+    let ax = gi[0] + gj[0];
+    let ay = gi[1] + gj[1];
+    let az = gi[2] + gj[2];
+    let (ax2, ay2, az2) = (ax * ax, ay * ay, az * az);
+    let den = n2[0] * ay2 * az2 + n2[1] * ax2 * az2 + n2[2] * ax2 * ay2;
+    0.5 * ax * ay * az / den.sqrt()
+}
 
 thread_local! {
     /// Per-thread scratch of the kernel (bond forces of a same-row offset, lane masks); grows
@@ -795,40 +874,75 @@ impl KernelCtx<'_> {
                                 *m = ((*words.add(x / 64) >> (x % 64)) & 1) as Real;
                             }
                         }
-                        let (u, g) = (row_ends(&b.u, i0, j0, n), row_ends(&b.corr, i0, j0, n));
-                        let m = if masked { Some(&mask[..n]) } else { None };
-                        let exceed = if ri != rj {
-                            // Different rows: write both ends directly (disjoint slices).
-                            let f = |k: usize, at: usize| {
-                                std::slice::from_raw_parts_mut(self.fptr[k].0.add(at), n)
+                        // With corrections, the lanes whose two ends have their rows' uniform
+                        // factors share one bond factor: up to three segments of the row.
+                        let mut segments = [(lo, hi, None), (hi, hi, None), (hi, hi, None)];
+                        if CORR && !self.uniform.is_empty() {
+                            if let Some((a, z)) =
+                                uniform_lanes(self.uniform, ri, rj, o.d[0], lo, hi)
+                            {
+                                let (li, lj) = (self.uniform[ri].0, self.uniform[rj].0);
+                                let at = |r: usize, x: u32| {
+                                    [0, 1, 2].map(|k| b.corr[k][r * nx + x as usize])
+                                };
+                                let gc = bond_factor_lane(o.n2, at(ri, li), at(rj, lj));
+                                segments = [(lo, a, None), (a, z, Some(gc)), (z, hi, None)];
+                            }
+                        }
+                        let (tx, rest) = tmp.split_at_mut(nx);
+                        let (ty, tz) = rest.split_at_mut(nx);
+                        if ri == rj {
+                            tx[..n].fill(0.0);
+                            ty[..n].fill(0.0);
+                            tz[..n].fill(0.0);
+                        }
+                        let mut exceed = false;
+                        for (s0, s1, gc) in segments {
+                            if s1 <= s0 {
+                                continue;
+                            }
+                            let (k0, len) = (s0 - lo, s1 - s0);
+                            let (ia, ja) = (i0 + k0, j0 + k0);
+                            let u = row_ends(&b.u, ia, ja, len);
+                            let g = row_ends(&b.corr, ia, ja, len);
+                            let m = if masked {
+                                Some(&mask[k0..k0 + len])
+                            } else {
+                                None
                             };
-                            bond_row::<CORR, true>(
-                                o,
-                                &u,
-                                &g,
-                                m,
-                                [f(0, i0), f(1, i0), f(2, i0)],
-                                [f(0, j0), f(1, j0), f(2, j0)],
-                                &lim,
-                            )
-                        } else {
-                            // Same row: bond forces into scratch, then applied to both ends.
-                            let (tx, rest) = tmp.split_at_mut(nx);
-                            let (ty, tz) = rest.split_at_mut(nx);
-                            let (tx, ty, tz) = (&mut tx[..n], &mut ty[..n], &mut tz[..n]);
-                            tx.fill(0.0);
-                            ty.fill(0.0);
-                            tz.fill(0.0);
-                            let e = bond_row::<CORR, false>(
-                                o,
-                                &u,
-                                &g,
-                                m,
-                                [tx, ty, tz],
-                                [&mut [], &mut [], &mut []],
-                                &lim,
-                            );
-                            for (k, t) in [&*tx, &*ty, &*tz].into_iter().enumerate() {
+                            exceed |= if ri != rj {
+                                // Different rows: write both ends directly (disjoint slices).
+                                let f = |k: usize, at: usize| {
+                                    std::slice::from_raw_parts_mut(self.fptr[k].0.add(at), len)
+                                };
+                                bond_row::<CORR, true>(
+                                    o,
+                                    &u,
+                                    &g,
+                                    m,
+                                    gc,
+                                    [f(0, ia), f(1, ia), f(2, ia)],
+                                    [f(0, ja), f(1, ja), f(2, ja)],
+                                    &lim,
+                                )
+                            } else {
+                                // Same row: bond forces into scratch, applied to both ends
+                                // once the row is done.
+                                let r = k0..k0 + len;
+                                bond_row::<CORR, false>(
+                                    o,
+                                    &u,
+                                    &g,
+                                    m,
+                                    gc,
+                                    [&mut tx[r.clone()], &mut ty[r.clone()], &mut tz[r]],
+                                    [&mut [], &mut [], &mut []],
+                                    &lim,
+                                )
+                            };
+                        }
+                        if ri == rj {
+                            for (k, t) in [&tx[..n], &ty[..n], &tz[..n]].into_iter().enumerate() {
                                 let fi = std::slice::from_raw_parts_mut(self.fptr[k].0.add(i0), n);
                                 for (f, t) in fi.iter_mut().zip(t) {
                                     *f += *t;
@@ -838,11 +952,11 @@ impl KernelCtx<'_> {
                                     *f -= *t;
                                 }
                             }
-                            e
-                        };
+                        }
                         if exceed {
                             // Rare: clear the bits of the bonds that broke now (their force was
                             // already masked out) and flag both ends as damaged.
+                            let u = row_ends(&b.u, i0, j0, n);
                             for k in 0..n {
                                 let x = lo + k;
                                 let w = words.add(x / 64);
@@ -954,9 +1068,10 @@ fn stretch_lane(o: &OffsetConst, u: &[&[Real]; 6], k: usize) -> Real {
 /// the loop.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn bond_row_kernel<const CORR: bool, const MASK: bool, const PAIR: bool>(
+fn bond_row_kernel<const CORR: bool, const UNIFORM: bool, const MASK: bool, const PAIR: bool>(
     o: &OffsetConst,
     lim: &Limits,
+    gc: Real,
     uxi: &[Real],
     uyi: &[Real],
     uzi: &[Real],
@@ -999,7 +1114,6 @@ fn bond_row_kernel<const CORR: bool, const MASK: bool, const PAIR: bool>(
     } else {
         (fxj, fyj, fzj)
     };
-    let [n2x, n2y, n2z] = o.n2;
     let mut exceed = 0u32;
     for k in 0..n {
         let hx = uxj[k] - uxi[k];
@@ -1019,12 +1133,11 @@ fn bond_row_kernel<const CORR: bool, const MASK: bool, const PAIR: bool>(
         let keep: Real = if bad { 0.0 } else { live };
         let mut fs = o.coef * s_over_y * keep;
         if CORR {
-            let ax = gxi[k] + gxj[k];
-            let ay = gyi[k] + gyj[k];
-            let az = gzi[k] + gzj[k];
-            let (ax2, ay2, az2) = (ax * ax, ay * ay, az * az);
-            let den = n2x * ay2 * az2 + n2y * ax2 * az2 + n2z * ax2 * ay2;
-            fs *= 0.5 * ax * ay * az / den.sqrt();
+            fs *= if UNIFORM {
+                gc
+            } else {
+                bond_factor_lane(o.n2, [gxi[k], gyi[k], gzi[k]], [gxj[k], gyj[k], gzj[k]])
+            };
         }
         let (bx, by, bz) = (fs * ex, fs * ey, fs * ez);
         fxi[k] += bx;
@@ -1039,7 +1152,9 @@ fn bond_row_kernel<const CORR: bool, const MASK: bool, const PAIR: bool>(
     exceed != 0
 }
 
-/// Dispatches `bond_row_kernel` on the mask (a runtime property of the row).
+/// Dispatches `bond_row_kernel` on the mask (a runtime property of the row) and on a bond
+/// factor shared by all its lanes (`uniform_factor`, with corrections: see
+/// `PdBody::uniform_correction_ranges`).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn bond_row<const CORR: bool, const PAIR: bool>(
@@ -1047,39 +1162,27 @@ fn bond_row<const CORR: bool, const PAIR: bool>(
     u: &[&[Real]; 6],
     g: &[&[Real]; 6],
     mask: Option<&[Real]>,
+    uniform_factor: Option<Real>,
     fi: [&mut [Real]; 3],
     fj: [&mut [Real]; 3],
     lim: &Limits,
 ) -> bool {
     let [fxi, fyi, fzi] = fi;
     let [fxj, fyj, fzj] = fj;
-    match mask {
-        Some(m) => bond_row_kernel::<CORR, true, PAIR>(
-            o, lim, u[0], u[1], u[2], u[3], u[4], u[5], g[0], g[1], g[2], g[3], g[4], g[5], m, fxi,
-            fyi, fzi, fxj, fyj, fzj,
-        ),
-        None => bond_row_kernel::<CORR, false, PAIR>(
-            o,
-            lim,
-            u[0],
-            u[1],
-            u[2],
-            u[3],
-            u[4],
-            u[5],
-            g[0],
-            g[1],
-            g[2],
-            g[3],
-            g[4],
-            g[5],
-            &[],
-            fxi,
-            fyi,
-            fzi,
-            fxj,
-            fyj,
-            fzj,
-        ),
+    let gc = uniform_factor.unwrap_or(1.0);
+    let m = mask.unwrap_or(&[]);
+    macro_rules! kernel {
+        ($uniform:literal, $mask:literal) => {
+            bond_row_kernel::<CORR, $uniform, $mask, PAIR>(
+                o, lim, gc, u[0], u[1], u[2], u[3], u[4], u[5], g[0], g[1], g[2], g[3], g[4], g[5],
+                m, fxi, fyi, fzi, fxj, fyj, fzj,
+            )
+        };
+    }
+    match (uniform_factor.is_some(), mask.is_some()) {
+        (false, true) => kernel!(false, true),
+        (false, false) => kernel!(false, false),
+        (true, true) => kernel!(true, true),
+        (true, false) => kernel!(true, false),
     }
 }
