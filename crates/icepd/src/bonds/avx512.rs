@@ -12,7 +12,7 @@
 //! Results agree with the portable kernel to rounding (tests/kernel.rs checks the parity), and,
 //! like it, do not depend on the thread count: the chunking is fixed by the lattice.
 
-use super::{KernelCtx, OffsetConst};
+use super::{KernelCtx, OffsetConst, SeriesConst};
 use std::arch::x86_64::*;
 
 /// Whether this CPU can run the AVX-512 kernel.
@@ -176,40 +176,6 @@ unsafe fn bond16<const CORR: bool>(
 /// A chunk with bonds that broke now: its row's bond words, chunk index, first i and j, and the
 /// lanes.
 type Pending = (*mut u64, usize, isize, isize, __mmask16);
-
-/// Per-offset constants of the series kernel, in the unscaled numerator
-/// q = |y|² − |ξ|² = |ξ|² ν (ν = 2s + s²): the limits of the intact test, and the coefficients
-/// of the force factor (c wV/|ξ|)·φ(ν) = q·(b0 + b1 q + b2 q² + b3 q³), so that neither ν nor
-/// the product by c wV/|ξ| costs an operation.
-#[derive(Clone, Copy, Default)]
-pub(super) struct SeriesConst {
-    q_t: f32,
-    q_c: f32,
-    b: [f32; 4],
-}
-
-impl SeriesConst {
-    /// For an offset of length |ξ| = 1/`inv_len` and factor `coef` (c wV), critical stretches
-    /// s0t and s0c (both positive).
-    fn new(inv_len: f64, coef: f64, s0t: f64, s0c: f64) -> Self {
-        let il2 = inv_len * inv_len;
-        let k = coef * inv_len * il2;
-        SeriesConst {
-            q_t: (((1.0 + s0t).powi(2) - 1.0) / il2) as f32,
-            q_c: (((1.0 - s0c).powi(2) - 1.0) / il2) as f32,
-            b: [
-                (k * 0.5) as f32,
-                (k * il2 * (-3.0 / 8.0)) as f32,
-                (k * il2 * il2 * (5.0 / 16.0)) as f32,
-                (k * il2 * il2 * il2 * (-35.0 / 128.0)) as f32,
-            ],
-        }
-    }
-}
-
-/// Largest critical stretch for which `bond16_series` is used: there the truncated series is
-/// accurate to ~1e-7 relative (f32 rounding); above it the exact kernel runs.
-pub(super) const SERIES_MAX_STRETCH: f64 = 0.01;
 
 /// Bond forces of 16 bonds without square root or division, for small critical stretches.
 ///
@@ -378,31 +344,13 @@ unsafe fn flush(ctx: &KernelCtx, pending: &[Pending], broken: &mut Vec<(u32, u32
 }
 
 /// What the kernel needs of the body beyond its fields, made once per step: the order of the
-/// offsets and, for small critical stretches, the series constants.
+/// offsets (the series constants are the portable kernel's too, `KernelCtx::series`).
 pub(super) struct Prepared {
     order: Vec<usize>,
-    /// Per offset; empty when the critical stretches are too large for the series.
-    series: Vec<SeriesConst>,
 }
 
 impl Prepared {
     pub(super) fn new(b: &super::PdBody) -> Self {
-        let p = &b.pmb;
-        let series = if p.s0_tension.max(p.s0_compression) <= SERIES_MAX_STRETCH {
-            b.offsets
-                .iter()
-                .map(|o| {
-                    SeriesConst::new(
-                        o.inv_len as f64,
-                        o.coef as f64,
-                        p.s0_tension,
-                        p.s0_compression,
-                    )
-                })
-                .collect()
-        } else {
-            Vec::new()
-        };
         // Cross-row offsets with dx outermost: consecutive offsets then write f_j in different
         // rows. In the stencil's order (dx innermost) each store to f_j[j0 + dx..] is followed
         // by a load of f_j[j0 + dx + 1..] that overlaps it, and store forwarding fails on every
@@ -423,12 +371,7 @@ impl Prepared {
         for (k, &oi) in same.iter().enumerate() {
             order.insert((k * spacing).min(order.len()), oi);
         }
-        Prepared { order, series }
-    }
-
-    /// Whether the series kernel runs (the critical stretches are small enough).
-    pub(super) fn series(&self) -> bool {
-        !self.series.is_empty()
+        Prepared { order }
     }
 }
 
@@ -454,7 +397,7 @@ pub(super) unsafe fn rows<const CORR: bool, const SERIES: bool, const CONTACT: b
     let wpr = b.words_per_row;
     let s0t = _mm512_set1_ps(b.pmb.s0_tension as f32);
     let s0c = _mm512_set1_ps(-(b.pmb.s0_compression as f32));
-    let series = &prep.series;
+    let series = ctx.series;
     let u = [b.u[0].as_ptr(), b.u[1].as_ptr(), b.u[2].as_ptr()];
     let g = [b.corr[0].as_ptr(), b.corr[1].as_ptr(), b.corr[2].as_ptr()];
     let f = [ctx.fptr[0].0, ctx.fptr[1].0, ctx.fptr[2].0];

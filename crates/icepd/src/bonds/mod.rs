@@ -87,7 +87,8 @@ struct OffsetConst {
     /// n_k² of the bond direction, for the directional correction.
     n2: [Real; 3],
     /// A nearest-neighbour offset (|ξ| = dx): its broken bonds' contact may be evaluated by
-    /// the kernel ([`KernelContact`]).
+    /// the kernel ([`KernelContact`]). Read only by the AVX-512 kernel, which f64 builds lack.
+    #[cfg_attr(feature = "f64", allow(dead_code))]
     nn: bool,
 }
 
@@ -641,6 +642,27 @@ impl PdBody {
             .collect()
     }
 
+    /// The series kernels' constants per offset, for critical stretches up to
+    /// [`SERIES_MAX_STRETCH`] in f32 builds; empty otherwise (the kernels then compute the
+    /// stretch exactly).
+    fn series_consts(&self) -> Vec<SeriesConst> {
+        let p = &self.pmb;
+        if cfg!(feature = "f64") || p.s0_tension.max(p.s0_compression) > SERIES_MAX_STRETCH {
+            return Vec::new();
+        }
+        self.offsets
+            .iter()
+            .map(|o| {
+                SeriesConst::new(
+                    o.inv_len as f64,
+                    o.coef as f64,
+                    p.s0_tension,
+                    p.s0_compression,
+                )
+            })
+            .collect()
+    }
+
     /// Evaluates the bond forces into `self.force` (overwriting it) and breaks bonds whose
     /// stretch leaves [−s0c, s0t] (Eq. 6: a bond carries no force from the step it breaks).
     pub fn compute_bond_forces(&mut self) -> BondStats {
@@ -662,6 +684,7 @@ impl PdBody {
         #[cfg(all(target_arch = "x86_64", not(feature = "f64")))]
         let prep = (self.kernel == Kernel::Avx512).then(|| avx512::Prepared::new(self));
         let uniform = self.uniform_correction_ranges();
+        let series = self.series_consts();
         for colour in 0..2 {
             let ctx = KernelCtx {
                 body: self,
@@ -671,6 +694,7 @@ impl PdBody {
                 #[cfg(all(target_arch = "x86_64", not(feature = "f64")))]
                 prep: prep.as_ref(),
                 uniform: &uniform,
+                series: &series,
             };
             let per_chunk: Vec<(Vec<(u32, u32)>, u64)> = (0..nchunks)
                 .into_par_iter()
@@ -725,6 +749,41 @@ fn x_range(nx: usize, d: i32) -> (usize, usize) {
     }
 }
 
+/// Per-offset constants of the series kernel, in the unscaled numerator
+/// q = |y|² − |ξ|² = |ξ|² ν (ν = 2s + s²): the limits of the intact test, and the coefficients
+/// of the force factor (c wV/|ξ|)·φ(ν) = q·(b0 + b1 q + b2 q² + b3 q³), so that neither ν nor
+/// the product by c wV/|ξ| costs an operation.
+#[derive(Clone, Copy, Default)]
+pub(super) struct SeriesConst {
+    pub(super) q_t: f32,
+    pub(super) q_c: f32,
+    pub(super) b: [f32; 4],
+}
+
+impl SeriesConst {
+    /// For an offset of length |ξ| = 1/`inv_len` and factor `coef` (c wV), critical stretches
+    /// s0t and s0c (both positive).
+    fn new(inv_len: f64, coef: f64, s0t: f64, s0c: f64) -> Self {
+        let il2 = inv_len * inv_len;
+        let k = coef * inv_len * il2;
+        SeriesConst {
+            q_t: (((1.0 + s0t).powi(2) - 1.0) / il2) as f32,
+            q_c: (((1.0 - s0c).powi(2) - 1.0) / il2) as f32,
+            b: [
+                (k * 0.5) as f32,
+                (k * il2 * (-3.0 / 8.0)) as f32,
+                (k * il2 * il2 * (5.0 / 16.0)) as f32,
+                (k * il2 * il2 * il2 * (-35.0 / 128.0)) as f32,
+            ],
+        }
+    }
+}
+
+/// Largest critical stretch for which the series kernels are used (`avx512::bond16_series`, the
+/// portable `bond_row_kernel` with `SERIES`): there the truncated series is accurate to ~1e-7
+/// relative (f32 rounding); above it, and in f64 builds, the exact kernels run.
+pub(super) const SERIES_MAX_STRETCH: f64 = 0.01;
+
 struct KernelCtx<'a> {
     body: &'a PdBody,
     fptr: [SyncPtr<Real>; 3],
@@ -735,6 +794,9 @@ struct KernelCtx<'a> {
     prep: Option<&'a avx512::Prepared>,
     /// [`PdBody::uniform_correction_ranges`], made once per step; empty without corrections.
     uniform: &'a [(u32, u32)],
+    /// [`PdBody::series_consts`], made once per step: per offset, or empty when the kernels
+    /// run exactly.
+    series: &'a [SeriesConst],
 }
 unsafe impl Sync for KernelCtx<'_> {}
 
@@ -805,7 +867,7 @@ impl KernelCtx<'_> {
         if let Some(prep) = self.prep {
             // SAFETY: `Kernel::Avx512` (and so `prep`) is selected only when the CPU supports
             // AVX-512F.
-            let series = prep.series();
+            let series = !self.series.is_empty();
             // The contact is its own instantiation, so that bodies without it (the plate
             // benchmark, specimens) run exactly the kernel they had.
             let contact = self.body.kernel_contact.is_some();
@@ -821,14 +883,19 @@ impl KernelCtx<'_> {
             };
         }
         // The portable kernel never has the contact on (`set_kernel_contact`).
-        if !corr {
-            (self.rows_impl::<false>(y0, y1), 0)
-        } else {
-            (self.rows_impl::<true>(y0, y1), 0)
+        match (corr, !self.series.is_empty()) {
+            (false, false) => (self.rows_impl::<false, false>(y0, y1), 0),
+            (false, true) => (self.rows_impl::<false, true>(y0, y1), 0),
+            (true, false) => (self.rows_impl::<true, false>(y0, y1), 0),
+            (true, true) => (self.rows_impl::<true, true>(y0, y1), 0),
         }
     }
 
-    unsafe fn rows_impl<const CORR: bool>(&self, y0: usize, y1: usize) -> Vec<(u32, u32)> {
+    unsafe fn rows_impl<const CORR: bool, const SERIES: bool>(
+        &self,
+        y0: usize,
+        y1: usize,
+    ) -> Vec<(u32, u32)> {
         let b = self.body;
         let l = &b.lattice;
         let (nx, ny, nz) = (l.nx, l.ny, l.nz);
@@ -874,6 +941,11 @@ impl KernelCtx<'_> {
                                 *m = ((*words.add(x / 64) >> (x % 64)) & 1) as Real;
                             }
                         }
+                        let sc = if SERIES {
+                            self.series[oi]
+                        } else {
+                            SeriesConst::default()
+                        };
                         // With corrections, the lanes whose two ends have their rows' uniform
                         // factors share one bond factor: up to three segments of the row.
                         let mut segments = [(lo, hi, None), (hi, hi, None), (hi, hi, None)];
@@ -915,12 +987,13 @@ impl KernelCtx<'_> {
                                 let f = |k: usize, at: usize| {
                                     std::slice::from_raw_parts_mut(self.fptr[k].0.add(at), len)
                                 };
-                                bond_row::<CORR, true>(
+                                bond_row::<CORR, SERIES, true>(
                                     o,
                                     &u,
                                     &g,
                                     m,
                                     gc,
+                                    &sc,
                                     [f(0, ia), f(1, ia), f(2, ia)],
                                     [f(0, ja), f(1, ja), f(2, ja)],
                                     &lim,
@@ -929,12 +1002,13 @@ impl KernelCtx<'_> {
                                 // Same row: bond forces into scratch, applied to both ends
                                 // once the row is done.
                                 let r = k0..k0 + len;
-                                bond_row::<CORR, false>(
+                                bond_row::<CORR, SERIES, false>(
                                     o,
                                     &u,
                                     &g,
                                     m,
                                     gc,
+                                    &sc,
                                     [&mut tx[r.clone()], &mut ty[r.clone()], &mut tz[r]],
                                     [&mut [], &mut [], &mut []],
                                     &lim,
@@ -963,8 +1037,13 @@ impl KernelCtx<'_> {
                                 if (*w >> (x % 64)) & 1 == 0 {
                                     continue;
                                 }
-                                let s = stretch_lane(o, &u, k);
-                                if !lim.ok(s) {
+                                // The kernel's own test, so a bond whose force it dropped breaks.
+                                let intact = if SERIES {
+                                    series_intact(&sc, series_numerator(o, &u, k))
+                                } else {
+                                    lim.ok(stretch_lane(o, &u, k))
+                                };
+                                if !intact {
                                     *w &= !(1u64 << (x % 64));
                                     *self.dptr.0.add(i0 + k) = 1;
                                     *self.dptr.0.add(j0 + k) = 1;
@@ -1039,6 +1118,25 @@ impl Limits {
     }
 }
 
+/// The series kernels' numerator q = η·(2ξ + η) = |y|² − |ξ|² of lane k, as `bond_row_kernel`
+/// computes it with `SERIES`.
+#[inline(always)]
+fn series_numerator(o: &OffsetConst, u: &[&[Real]; 6], k: usize) -> Real {
+    let h = [u[3][k] - u[0][k], u[4][k] - u[1][k], u[5][k] - u[2][k]];
+    series_num(o, h)
+}
+
+#[inline(always)]
+fn series_num(o: &OffsetConst, h: [Real; 3]) -> Real {
+    h[0] * (2.0 * o.xi[0] + h[0]) + h[1] * (2.0 * o.xi[1] + h[1]) + h[2] * (2.0 * o.xi[2] + h[2])
+}
+
+/// The series kernels' intact test, −s0c ≤ s ≤ s0t made on q ([`SeriesConst`]).
+#[inline(always)]
+fn series_intact(sc: &SeriesConst, q: Real) -> bool {
+    q <= sc.q_t as Real && q >= sc.q_c as Real
+}
+
 /// Stretch of lane k, computed exactly as in `bond_row`.
 #[inline(always)]
 fn stretch_lane(o: &OffsetConst, u: &[&[Real]; 6], k: usize) -> Real {
@@ -1064,14 +1162,25 @@ fn stretch_lane(o: &OffsetConst, u: &[&[Real]; 6], k: usize) -> Real {
 /// Oterkus's G = [Σ_k n_k²/ḡ_k²]^(−1/2), ḡ_k = (g_k,i + g_k,j)/2, evaluated over a common
 /// denominator so one square root serves it.
 ///
+/// With `SERIES` (f32 builds, critical stretches up to [`SERIES_MAX_STRETCH`]) the intact test
+/// and the force factor are made on q = η·(2ξ + η), as in `avx512::bond16_series`: no square
+/// root or division. With `UNIFORM` every lane takes the bond factor `gc`.
+///
 /// Every slice is a separate parameter so the compiler knows they do not alias and vectorises
-/// the loop.
+/// the loop; the intact test uses `&`, not `&&`, which kept it from vectorising the series.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn bond_row_kernel<const CORR: bool, const UNIFORM: bool, const MASK: bool, const PAIR: bool>(
+fn bond_row_kernel<
+    const CORR: bool,
+    const SERIES: bool,
+    const UNIFORM: bool,
+    const MASK: bool,
+    const PAIR: bool,
+>(
     o: &OffsetConst,
     lim: &Limits,
     gc: Real,
+    sc: &SeriesConst,
     uxi: &[Real],
     uyi: &[Real],
     uzi: &[Real],
@@ -1114,29 +1223,48 @@ fn bond_row_kernel<const CORR: bool, const UNIFORM: bool, const MASK: bool, cons
     } else {
         (fxj, fyj, fzj)
     };
+    // Constants hoisted out of the loop (the series ones are `series_num` and
+    // `series_intact` in scalar form).
+    let [tx, ty, tz] = o.xi.map(|x| 2.0 * x);
+    let [xx, xy, xz] = o.xi;
+    let (q_t, q_c) = (sc.q_t as Real, sc.q_c as Real);
+    let [b0, b1, b2, b3] = sc.b.map(|b| b as Real);
+    let (coef, inv_len, len) = (o.coef, o.inv_len, o.len);
+    let (s0t, s0c) = (lim.s0t, lim.s0c);
+    let n2 = o.n2;
     let mut exceed = 0u32;
     for k in 0..n {
         let hx = uxj[k] - uxi[k];
         let hy = uyj[k] - uyi[k];
         let hz = uzj[k] - uzi[k];
-        let ex = o.xi[0] + hx;
-        let ey = o.xi[1] + hy;
-        let ez = o.xi[2] + hz;
-        let y = (ex * ex + ey * ey + ez * ez).sqrt();
-        let num = hx * (o.xi[0] + ex) + hy * (o.xi[1] + ey) + hz * (o.xi[2] + ez);
-        let q = 1.0 / ((y + o.len) * y);
-        let s_over_y = num * o.inv_len * q;
-        let s = s_over_y * y;
-        let bad = !(s <= lim.s0t && s >= lim.s0c);
+        let ex = xx + hx;
+        let ey = xy + hy;
+        let ez = xz + hz;
         let live: Real = if MASK { mask[k] } else { 1.0 };
-        exceed |= (bad & (live != 0.0)) as u32;
-        let keep: Real = if bad { 0.0 } else { live };
-        let mut fs = o.coef * s_over_y * keep;
+        let mut fs = if SERIES {
+            // No square root or division: the force factor c wV s/((1 + s)|ξ|) as the series
+            // in q of `avx512::bond16_series`.
+            let q = hx * (tx + hx) + hy * (ty + hy) + hz * (tz + hz);
+            let bad = !((q <= q_t) & (q >= q_c));
+            exceed |= (bad & (live != 0.0)) as u32;
+            let keep: Real = if bad { 0.0 } else { live };
+            q * (((b3 * q + b2) * q + b1) * q + b0) * keep
+        } else {
+            let y = (ex * ex + ey * ey + ez * ez).sqrt();
+            let num = hx * (xx + ex) + hy * (xy + ey) + hz * (xz + ez);
+            let q = 1.0 / ((y + len) * y);
+            let s_over_y = num * inv_len * q;
+            let s = s_over_y * y;
+            let bad = !(s <= s0t && s >= s0c);
+            exceed |= (bad & (live != 0.0)) as u32;
+            let keep: Real = if bad { 0.0 } else { live };
+            coef * s_over_y * keep
+        };
         if CORR {
             fs *= if UNIFORM {
                 gc
             } else {
-                bond_factor_lane(o.n2, [gxi[k], gyi[k], gzi[k]], [gxj[k], gyj[k], gzj[k]])
+                bond_factor_lane(n2, [gxi[k], gyi[k], gzi[k]], [gxj[k], gyj[k], gzj[k]])
             };
         }
         let (bx, by, bz) = (fs * ex, fs * ey, fs * ez);
@@ -1157,12 +1285,13 @@ fn bond_row_kernel<const CORR: bool, const UNIFORM: bool, const MASK: bool, cons
 /// `PdBody::uniform_correction_ranges`).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn bond_row<const CORR: bool, const PAIR: bool>(
+fn bond_row<const CORR: bool, const SERIES: bool, const PAIR: bool>(
     o: &OffsetConst,
     u: &[&[Real]; 6],
     g: &[&[Real]; 6],
     mask: Option<&[Real]>,
     uniform_factor: Option<Real>,
+    sc: &SeriesConst,
     fi: [&mut [Real]; 3],
     fj: [&mut [Real]; 3],
     lim: &Limits,
@@ -1173,9 +1302,9 @@ fn bond_row<const CORR: bool, const PAIR: bool>(
     let m = mask.unwrap_or(&[]);
     macro_rules! kernel {
         ($uniform:literal, $mask:literal) => {
-            bond_row_kernel::<CORR, $uniform, $mask, PAIR>(
-                o, lim, gc, u[0], u[1], u[2], u[3], u[4], u[5], g[0], g[1], g[2], g[3], g[4], g[5],
-                m, fxi, fyi, fzi, fxj, fyj, fzj,
+            bond_row_kernel::<CORR, SERIES, $uniform, $mask, PAIR>(
+                o, lim, gc, sc, u[0], u[1], u[2], u[3], u[4], u[5], g[0], g[1], g[2], g[3], g[4],
+                g[5], m, fxi, fyi, fzi, fxj, fyj, fzj,
             )
         };
     }
