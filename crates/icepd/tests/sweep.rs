@@ -173,6 +173,14 @@ fn unknown_key_paths_and_bad_values_are_rejected_naming_the_path() {
             vec!["a/b", "name"],
         ),
         ("varry = 1\n", vec!["varry", "allowed"]),
+        (
+            "plot_x_log = 1\n[vary]\nice.thickness_m = [0.5]\n",
+            vec!["plot_x_log", "true or false"],
+        ),
+        (
+            "plot_x_log = true\n[vary]\nstructure.track_offset_m = [0.0, 0.1]\n",
+            vec!["plot_x_log", "structure.track_offset_m = 0", "> 0"],
+        ),
     ];
     for (i, (body, want)) in cases.iter().enumerate() {
         let (p, s) = sweep_file(&d, &format!("bad{i}"), body);
@@ -185,6 +193,21 @@ fn unknown_key_paths_and_bad_values_are_rejected_naming_the_path() {
             assert!(e.contains(w), "{body}\n→ {e}\nmissing {w:?}");
         }
     }
+}
+
+#[test]
+fn a_logarithmic_plot_axis_is_read() {
+    let d = scratch("plot-log");
+    let (_, s) = sweep_file(
+        &d,
+        "log",
+        "plot_x_log = true\n[vary]\nice.thickness_m = [0.05, 0.5]\n",
+    );
+    let s = s.expect("valid sweep");
+    assert!(s.plot_x_log);
+    assert_eq!(s.plot_x.as_deref(), Some("ice.thickness_m"));
+    let (_, s) = sweep_file(&d, "lin", "[vary]\nice.thickness_m = [0.05, 0.5]\n");
+    assert!(!s.expect("valid sweep").plot_x_log, "linear by default");
 }
 
 #[test]

@@ -12,6 +12,7 @@
 //! base = "../scenarios/paper-5.1-level-ice.toml"
 //! unset = ["ice.critical_stretch_compression"]   # optional: keys removed from the base
 //! plot_x = "ice.thickness_m"                     # optional: x axis of plots/mean_load.png
+//! plot_x_log = false                             # optional: that axis logarithmic (x > 0)
 //! lindqvist = true                               # optional: draw Lindqvist's curve
 //! fit = "ice.thickness_m"                        # or [[fit]] x = …, y = …, x_power = …
 //!
@@ -112,7 +113,7 @@ type EmpiricalFormula = fn(&Scenario) -> f64;
 /// Guard against a product of axes that no machine could run.
 const MAX_CASES: usize = 10_000;
 
-const SWEEP_KEYS: [&str; 10] = [
+const SWEEP_KEYS: [&str; 11] = [
     "title",
     "base",
     "unset",
@@ -122,6 +123,7 @@ const SWEEP_KEYS: [&str; 10] = [
     "reference",
     "fit",
     "plot_x",
+    "plot_x_log",
     "lindqvist",
 ];
 

@@ -2,10 +2,15 @@
 
 use super::*;
 
-/// Scale and unit for a plot axis of `key`: strengths and moduli in MPa or GPa.
-fn axis_of(key: &str, xs: &[f64]) -> (f64, String) {
+/// Scale and unit for a plot axis of `key`: strengths and moduli in MPa or GPa, by the largest
+/// value (on a logarithmic axis the smallest, so that its decades read in MPa).
+fn axis_of(key: &str, xs: &[f64], log: bool) -> (f64, String) {
     if key.ends_with("_pa") {
-        let big = xs.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let big = if log {
+            xs.iter().fold(f64::INFINITY, |m, x| m.min(x.abs()))
+        } else {
+            xs.iter().fold(0.0f64, |m, x| m.max(x.abs()))
+        };
         if big >= 1e8 {
             return (1e-9, format!("{} (GPa)", key.trim_end_matches("_pa")));
         }
@@ -72,14 +77,31 @@ fn mean_load_plot(
         return Ok(());
     }
     let xs: Vec<f64> = pts.iter().map(|p| p.1).collect();
-    let (scale, x_label) = axis_of(key, &xs);
-    let sx = |x: f64| x * scale;
+    let log = sweep.plot_x_log;
+    let (scale, x_label) = axis_of(key, &xs, log);
+    // On a logarithmic axis the plot's x is log₁₀ of the scaled value (all > 0, checked when
+    // the sweep was read), and the curves' in-between points are spaced evenly in it.
+    let sx = |x: f64| if log { (x * scale).log10() } else { x * scale };
+    let x_label = if log {
+        format!("log₁₀ {x_label}")
+    } else {
+        x_label
+    };
     let (lo, hi) = xs
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
             (a.min(*x), b.max(*x))
         });
-    let fine: Vec<f64> = (0..=60).map(|i| lo + (hi - lo) * i as f64 / 60.0).collect();
+    let fine: Vec<f64> = (0..=60)
+        .map(|i| {
+            let f = i as f64 / 60.0;
+            if log {
+                lo * (hi / lo).powf(f)
+            } else {
+                lo + (hi - lo) * f
+            }
+        })
+        .collect();
     let mut series = vec![Series::new(
         "icepd mean resistance",
         xs.iter().map(|x| sx(*x)).collect(),

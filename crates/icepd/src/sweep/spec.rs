@@ -50,6 +50,9 @@ pub struct Sweep {
     /// x axis of the mean-load plot (`None`: no varied key has a number in every case, so
     /// there is no such plot).
     pub plot_x: Option<String>,
+    /// The mean-load plot's x axis is logarithmic (`plot_x_log = true`; for values spanning
+    /// decades, all > 0).
+    pub plot_x_log: bool,
     pub lindqvist: bool,
     /// Riska's curve in the mean-load plot: the sweep varies one of its inputs.
     pub riska: bool,
@@ -265,6 +268,24 @@ impl Sweep {
                 .map(|f| f.x.clone())
                 .or_else(|| varied.iter().find(|k| numeric(k)).cloned()),
         };
+        let plot_x_log = match doc.get("plot_x_log") {
+            None => false,
+            Some(Value::Boolean(b)) => *b,
+            Some(v) => return Err(input(format!("plot_x_log = {v}: must be true or false"))),
+        };
+        if plot_x_log {
+            let bad = plot_x.as_ref().and_then(|k| {
+                let i = varied.iter().position(|v| v == k)?;
+                cases
+                    .iter()
+                    .filter_map(|c| c.values[i].as_ref().and_then(as_f64))
+                    .find(|x| !(*x > 0.0))
+                    .map(|x| format!("plot_x_log = true: {k} = {x} in a case; a logarithmic axis needs every value > 0"))
+            });
+            if let Some(e) = bad {
+                return Err(input(e));
+            }
+        }
         // The ship formulas apply to ship bows only.
         let ships = cases.iter().all(|c| sim::is_ship(&c.scenario));
         let lindqvist = match doc.get("lindqvist") {
@@ -297,6 +318,7 @@ impl Sweep {
             cases,
             fits,
             plot_x,
+            plot_x_log,
             lindqvist,
             reference_label,
             reference_quantities,
