@@ -279,7 +279,7 @@ impl Sweep {
                 cases
                     .iter()
                     .filter_map(|c| c.values[i].as_ref().and_then(as_f64))
-                    .find(|x| !(*x > 0.0))
+                    .find(|x| !x.is_finite() || *x <= 0.0)
                     .map(|x| format!("plot_x_log = true: {k} = {x} in a case; a logarithmic axis needs every value > 0"))
             });
             if let Some(e) = bad {
