@@ -237,8 +237,8 @@ struct RowOffset {
     oi: u32,
     /// With corrections and the series kernel: the chunks [c_lo, c_hi) of the row whose near
     /// and far ends all lie where the correction factors are uniform
-    /// (`PdBody::uniform_correction_ranges`), and their bond factor, the same bits `correction` gives each
-    /// of their lanes.
+    /// (`PdBody::uniform_correction_ranges`), and their bond factor, the same bits that
+    /// `correction` gives each of their lanes.
     uniform_chunks: (u32, u32),
     g_uniform: f32,
 }
