@@ -748,6 +748,28 @@ fn tables_and_fits_hold_the_case_results() {
         std::fs::read_to_string(&s.file).unwrap()
     );
 
+    // The same cases tabulated by a sweep file that asks for no fit: fit.csv goes, so the
+    // folder never holds a fit its sweep.md does not show.
+    assert!(out.join("fit.csv").exists());
+    let (_, nofit) = sweep_file(
+        &d,
+        "nofit",
+        &TWO_THICKNESSES.replace("fit = \"ice.thickness_m\"\n", ""),
+    );
+    let nofit = nofit.unwrap();
+    assert!(nofit.fits.is_empty());
+    let tables = RunOptions {
+        tables_only: true,
+        ..RunOptions::default()
+    };
+    sweep::run(&nofit, &out, &tables, &quiet).unwrap();
+    assert!(!out.join("fit.csv").exists());
+    assert!(!std::fs::read_to_string(out.join("sweep.md"))
+        .unwrap()
+        .contains("## Linear fits"));
+    sweep::run(&s, &out, &tables, &quiet).unwrap();
+    assert!(out.join("fit.csv").exists(), "back with the fit");
+
     // A summary written before |F| was recorded: the sweep computes it from the case's
     // ice_load.csv over the summary's windows, to the same values.
     let case = &rows[1][col(&rows, "case")];

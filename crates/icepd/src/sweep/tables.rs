@@ -389,6 +389,13 @@ pub(super) fn write_tables(
     )?;
     if !fits.is_empty() {
         w("fit.csv", fit_csv_text(fits))?;
+    } else {
+        // One left by the sweep file before it dropped its fits would not match sweep.md.
+        let stale = out.join("fit.csv");
+        if stale.exists() {
+            std::fs::remove_file(&stale)
+                .map_err(io_err(format!("removing {}", stale.display())))?;
+        }
     }
     if !spreads.is_empty() {
         w("spread.csv", spread_csv_text(&spreads))?;
