@@ -649,9 +649,10 @@ pub fn run(
         }
     }
     // Mirror images take their partners' correction factors (those of the full sheet).
+    let corr = body.corr_mut();
     for &(g, p, _, _) in &ghosts {
         for k in 0..3 {
-            body.corr[k][g] = body.corr[k][p];
+            corr[k][g] = corr[k][p];
         }
     }
     let mut bc = BoundaryGroups::free(n);

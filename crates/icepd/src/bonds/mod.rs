@@ -133,8 +133,9 @@ pub struct PdBody {
     /// Micro-modulus c (N/m⁶).
     pub micro_modulus: f64,
     offsets: Vec<OffsetConst>,
-    /// Per-particle directional correction factors g_x, g_y, g_z.
-    pub corr: Field3,
+    /// Per-particle directional correction factors g_x, g_y, g_z ([`PdBody::corr`]; written
+    /// through [`PdBody::corr_mut`], which drops `uniform_ranges`).
+    corr: Field3,
     /// Displacement (m).
     pub u: Field3,
     /// Velocity (m/s).
@@ -164,6 +165,9 @@ pub struct PdBody {
     /// Whether the AVX-512 kernel gives the chunks whose correction factors are uniform one
     /// bond factor per row and offset (`avx512::Prepared`); off only to check that shortcut.
     uniform_bond_factors: bool,
+    /// [`PdBody::uniform_correction_ranges`] of the current `corr`, made at the first
+    /// evaluation after `corr` or the switch changed (None until then).
+    uniform_ranges: Option<Vec<(u32, u32)>>,
 }
 
 impl PdBody {
@@ -251,6 +255,7 @@ impl PdBody {
             kernel_contact: None,
             kernel_contact_pairs: 0,
             uniform_bond_factors: true,
+            uniform_ranges: None,
         };
         if surface_correction != SurfaceCorrection::Off {
             let g = body.energy_correction_factors();
@@ -303,6 +308,19 @@ impl PdBody {
     /// shortcut against it (`tests/kernel.rs`).
     pub fn set_uniform_bond_factors(&mut self, on: bool) {
         self.uniform_bond_factors = on;
+        self.uniform_ranges = None;
+    }
+
+    /// The per-particle directional correction factors g_x, g_y, g_z (1 without corrections).
+    pub fn corr(&self) -> &Field3 {
+        &self.corr
+    }
+
+    /// The correction factors, to change them (mirror images of a symmetric model take their
+    /// partners'); the kernels' uniform ranges are made again at the next evaluation.
+    pub fn corr_mut(&mut self) -> &mut Field3 {
+        self.uniform_ranges = None;
+        &mut self.corr
     }
 
     /// Asks the bond kernel to evaluate the contact of broken nearest-neighbour bonds (`None`:
@@ -623,8 +641,8 @@ impl PdBody {
     /// otherwise): the x range around the middle of the row in which the correction factors
     /// (g_x, g_y, g_z) are the middle particle's, bit for bit. They differ only within a
     /// horizon of the x ends, so bonds whose two ends lie in their rows' ranges share one bond
-    /// factor per row and offset, which the kernels compute once. Made once per step from
-    /// `corr`, which is public.
+    /// factor per row and offset, which the kernels compute once. Kept in `uniform_ranges`
+    /// until `corr` or the switch changes.
     fn uniform_correction_ranges(&self) -> Vec<(u32, u32)> {
         if self.surface_correction == SurfaceCorrection::Off || !self.uniform_bond_factors {
             return Vec::new();
@@ -683,7 +701,10 @@ impl PdBody {
         let mut newly: Vec<Vec<(u32, u32)>> = Vec::new();
         #[cfg(all(target_arch = "x86_64", not(feature = "f64")))]
         let prep = (self.kernel == Kernel::Avx512).then(|| avx512::Prepared::new(self));
-        let uniform = self.uniform_correction_ranges();
+        if self.uniform_ranges.is_none() {
+            self.uniform_ranges = Some(self.uniform_correction_ranges());
+        }
+        let uniform = self.uniform_ranges.as_deref().unwrap_or_default();
         let series = self.series_consts();
         for colour in 0..2 {
             let ctx = KernelCtx {
@@ -693,7 +714,7 @@ impl PdBody {
                 dptr,
                 #[cfg(all(target_arch = "x86_64", not(feature = "f64")))]
                 prep: prep.as_ref(),
-                uniform: &uniform,
+                uniform,
                 series: &series,
             };
             let per_chunk: Vec<(Vec<(u32, u32)>, u64)> = (0..nchunks)
