@@ -3,6 +3,9 @@
 //! - `plate/step`: bond forces, bond breaking and velocity-Verlet integration on the paper's
 //!   200 × 240 × 4 plate (dx = 0.125 m, δ = 3.015 dx, no corrections: LAMMPS's set-up);
 //! - `plate/bond_forces`: the bond forces alone;
+//! - `plate/bond_forces_corrected`: the same with icepd's full-model corrections
+//!   (energy-bending surface correction, linear partial volumes), per bond and with the
+//!   uniform factors (`PdBody::set_uniform_bond_factors`);
 //! - `ship/contact`: structure–ice and ice–ice contact with the paper's 5.1 bow pressed 0.2 m
 //!   into the sheet;
 //! - `ship/step`: a full ship step of that case (bonds, contact, buoyancy, integration).
@@ -24,11 +27,15 @@ use std::time::Duration;
 /// The paper's plate with a small smooth velocity field, so that bonds stretch without
 /// breaking (as `icepd bench --case plate`).
 fn paper_plate() -> (PdBody, BoundaryGroups, f64) {
+    paper_plate_with(PartialVolume::Off, SurfaceCorrection::Off)
+}
+
+fn paper_plate_with(pv: PartialVolume, sc: SurfaceCorrection) -> (PdBody, BoundaryGroups, f64) {
     let dx = 0.125;
     let lattice = Lattice::new([200, 240, 4], dx, [0.0; 3]);
     let mut pmb = Pmb::paper_ice(3.015 * dx);
     pmb.s0_compression = pmb.s0_tension;
-    let mut body = PdBody::new(lattice, pmb, PartialVolume::Off, SurfaceCorrection::Off);
+    let mut body = PdBody::new(lattice, pmb, pv, sc);
     for i in 0..body.len() {
         let p = body.lattice.position(i);
         body.v[2][i] = (1e-3 * (p[0] * 0.3).sin() * (p[1] * 0.2).cos()) as Real;
@@ -53,6 +60,15 @@ fn plate(c: &mut Criterion) {
     g.bench_function("bond_forces", |b| {
         b.iter(|| black_box(body.compute_bond_forces()))
     });
+    let (mut body, _, _) =
+        paper_plate_with(PartialVolume::Linear, SurfaceCorrection::EnergyBending);
+    for (name, uniform) in [
+        ("bond_forces_corrected_per_bond", false),
+        ("bond_forces_corrected", true),
+    ] {
+        body.set_uniform_bond_factors(uniform);
+        g.bench_function(name, |b| b.iter(|| black_box(body.compute_bond_forces())));
+    }
     g.finish();
 }
 
