@@ -1060,7 +1060,11 @@ impl KernelCtx<'_> {
                                 }
                                 // The kernel's own test, so a bond whose force it dropped breaks.
                                 let intact = if SERIES {
-                                    series_intact(&sc, series_numerator(o, &u, k))
+                                    series_intact(
+                                        series_numerator(o, &u, k),
+                                        sc.q_t as Real,
+                                        sc.q_c as Real,
+                                    )
                                 } else {
                                     lim.ok(stretch_lane(o, &u, k))
                                 };
@@ -1144,18 +1148,21 @@ impl Limits {
 #[inline(always)]
 fn series_numerator(o: &OffsetConst, u: &[&[Real]; 6], k: usize) -> Real {
     let h = [u[3][k] - u[0][k], u[4][k] - u[1][k], u[5][k] - u[2][k]];
-    series_num(o, h)
+    series_num(o.xi.map(|x| 2.0 * x), h)
 }
 
+/// q = η·(2ξ + η) from 2ξ and η: one expression for the kernel and the breaking of its bonds,
+/// so both see the same bits.
 #[inline(always)]
-fn series_num(o: &OffsetConst, h: [Real; 3]) -> Real {
-    h[0] * (2.0 * o.xi[0] + h[0]) + h[1] * (2.0 * o.xi[1] + h[1]) + h[2] * (2.0 * o.xi[2] + h[2])
+fn series_num(two_xi: [Real; 3], h: [Real; 3]) -> Real {
+    h[0] * (two_xi[0] + h[0]) + h[1] * (two_xi[1] + h[1]) + h[2] * (two_xi[2] + h[2])
 }
 
-/// The series kernels' intact test, −s0c ≤ s ≤ s0t made on q ([`SeriesConst`]).
+/// The series kernels' intact test, −s0c ≤ s ≤ s0t made on q between the limits `q_c`, `q_t`
+/// of [`SeriesConst`]. `&`, not `&&`: the short circuit kept the loop from vectorising.
 #[inline(always)]
-fn series_intact(sc: &SeriesConst, q: Real) -> bool {
-    q <= sc.q_t as Real && q >= sc.q_c as Real
+fn series_intact(q: Real, q_t: Real, q_c: Real) -> bool {
+    (q <= q_t) & (q >= q_c)
 }
 
 /// Stretch of lane k, computed exactly as in `bond_row`.
@@ -1246,7 +1253,7 @@ fn bond_row_kernel<
     };
     // Constants hoisted out of the loop (the series ones are `series_num` and
     // `series_intact` in scalar form).
-    let [tx, ty, tz] = o.xi.map(|x| 2.0 * x);
+    let two_xi = o.xi.map(|x| 2.0 * x);
     let [xx, xy, xz] = o.xi;
     let (q_t, q_c) = (sc.q_t as Real, sc.q_c as Real);
     let [b0, b1, b2, b3] = sc.b.map(|b| b as Real);
@@ -1265,8 +1272,8 @@ fn bond_row_kernel<
         let mut fs = if SERIES {
             // No square root or division: the force factor c wV s/((1 + s)|ξ|) as the series
             // in q of `avx512::bond16_series`.
-            let q = hx * (tx + hx) + hy * (ty + hy) + hz * (tz + hz);
-            let bad = !((q <= q_t) & (q >= q_c));
+            let q = series_num(two_xi, [hx, hy, hz]);
+            let bad = !series_intact(q, q_t, q_c);
             exceed |= (bad & (live != 0.0)) as u32;
             let keep: Real = if bad { 0.0 } else { live };
             q * (((b3 * q + b2) * q + b1) * q + b0) * keep
