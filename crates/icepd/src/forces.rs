@@ -116,6 +116,35 @@ pub fn add_gravity_buoyancy(
     water: &Water,
     faces: Option<&WaterFaces>,
 ) {
+    add_water_forces(body, z_ref, water, faces, None, 0.0);
+}
+
+/// The forces of the water in one pass over the particles: [`add_gravity_buoyancy`], then,
+/// with `exposure`, [`add_water_drag`] with that exposure and step `dt`. Each particle gets
+/// the same operations in the same order as from the two calls, so the same bits; one pass
+/// reads the fields once instead of twice, and each loop is written without branches so that
+/// the compiler vectorises it.
+pub fn add_water_forces(
+    body: &mut PdBody,
+    z_ref: &[Real],
+    water: &Water,
+    faces: Option<&WaterFaces>,
+    exposure: Option<&[Real]>,
+    dt: f64,
+) {
+    water_pass(body, z_ref, water, Some(faces), exposure, dt);
+}
+
+/// The one loop of the water's forces: gravity, buoyancy and damping unless `gravity` is
+/// None, then the drag with `exposure`.
+fn water_pass(
+    body: &mut PdBody,
+    z_ref: &[Real],
+    water: &Water,
+    gravity: Option<Option<&WaterFaces>>,
+    exposure: Option<&[Real]>,
+    dt: f64,
+) {
     let dx = body.lattice.dx;
     let rho = body.pmb.density;
     let damp = water.damping_per_s;
@@ -125,25 +154,28 @@ pub fn add_gravity_buoyancy(
     let (g, rw, rhoi) = (water.gravity as Real, water.density as Real, rho as Real);
     let (half, inv_dx) = ((0.5 * dx) as Real, (1.0 / dx) as Real);
     let kdamp = (damp * rho) as Real;
+    let drag = exposure.filter(|_| water.drag_coefficient > 0.0);
+    let kq = (0.5 * water.density * water.drag_coefficient / dx) as Real;
+    let kmax = (rho / dt) as Real;
     par_force_chunks(&mut body.force, |base, fx, fy, fz| {
         let n = fz.len();
         let (zr, uz) = (&z_ref[base..base + n], &uz[base..base + n]);
-        match faces {
-            None => {
+        match gravity {
+            None => {}
+            Some(None) => {
                 for ((f, z), u) in fz.iter_mut().zip(zr).zip(uz) {
                     let frac = ((half - (z + u)) * inv_dx).clamp(0.0, 1.0);
                     *f += g * (rw * frac - rhoi);
                 }
             }
-            Some(w) => {
-                for (l, ((f, z), u)) in fz.iter_mut().zip(zr).zip(uz).enumerate() {
-                    let i = base + l;
-                    let sheet = (w.flags[i] & IN_SHEET != 0).then(|| w.wet_bottom(i));
-                    *f += hydrostatic_force((z + u) as f64, dx, rho, water, sheet) as Real;
+            Some(Some(w)) => {
+                let flags = &w.flags[base..base + n];
+                for (((f, z), u), &fl) in fz.iter_mut().zip(zr).zip(uz).zip(flags) {
+                    *f += hydrostatic_lane((z + u) as f64, dx, rho, water, fl) as Real;
                 }
             }
         }
-        if kdamp > 0.0 {
+        if kdamp > 0.0 && gravity.is_some() {
             for l in 0..n {
                 let i = base + l;
                 let frac = ((half - (zr[l] + uz[l])) * inv_dx).clamp(0.0, 1.0);
@@ -153,7 +185,43 @@ pub fn add_gravity_buoyancy(
                 fz[l] -= k * vel[2][i];
             }
         }
+        if let Some(exposure) = drag {
+            let (ex, vx, vy, vz) = (
+                &exposure[base..base + n],
+                &vel[0][base..base + n],
+                &vel[1][base..base + n],
+                &vel[2][base..base + n],
+            );
+            for l in 0..n {
+                let w = ex[l];
+                let frac = ((half - (zr[l] + uz[l])) * inv_dx).clamp(0.0, 1.0);
+                let (vx, vy, vz) = (vx[l], vy[l], vz[l]);
+                let speed = (vx * vx + vy * vy + vz * vz).sqrt();
+                let k = (kq * w * frac * speed).min(kmax);
+                // A particle with no broken bond keeps its force as it is (a select, not a
+                // branch: f − 0·v could turn a −0 into +0).
+                let dry = w == 0.0;
+                fx[l] = if dry { fx[l] } else { fx[l] - k * vx };
+                fy[l] = if dry { fy[l] } else { fy[l] - k * vy };
+                fz[l] = if dry { fz[l] } else { fz[l] - k * vz };
+            }
+        }
     });
+}
+
+/// [`hydrostatic_force`] of a particle with [`WaterFaces`] flags `fl`, both cases computed
+/// and one selected (the same bits, without a branch).
+#[inline(always)]
+fn hydrostatic_lane(z: f64, dx: f64, rho_ice: f64, water: &Water, fl: u8) -> f64 {
+    let flooded = gravity_buoyancy(z, dx, rho_ice, water);
+    let dry = -water.gravity * rho_ice;
+    let wet = dry + water.density * water.gravity * (0.5 * dx - z).max(0.0) / dx;
+    let sheet = if fl & WET_BOTTOM != 0 { wet } else { dry };
+    if fl & IN_SHEET != 0 {
+        sheet
+    } else {
+        flooded
+    }
 }
 
 /// Which particles belong to the intact sheet and which of them have water under them, for
@@ -174,6 +242,9 @@ pub struct WaterFaces {
 const BOTTOM_OPEN: u8 = 1;
 /// Part of the intact sheet.
 const IN_SHEET: u8 = 2;
+/// Water under it ([`WaterFaces::wet_bottom`]), kept with the other two so that the force loop
+/// reads one byte per particle; set from them whenever the sheet is found.
+const WET_BOTTOM: u8 = 4;
 
 impl WaterFaces {
     /// The intact lattice (bottom layer open below), the whole body the intact sheet;
@@ -191,6 +262,7 @@ impl WaterFaces {
             fixed,
         };
         w.take_broken(body);
+        w.refresh_wet();
         w
     }
 
@@ -210,6 +282,8 @@ impl WaterFaces {
             // Same column, one layer up (index arithmetic alone could alias on a lattice
             // narrower than the stencil).
             if hi - lo == layer && hi % self.nx == lo % self.nx {
+                // Its WET_BOTTOM stays clear: the bond held it to a particle of its own
+                // fragment, the sheet, until find_sheet says otherwise.
                 self.flags[hi] |= BOTTOM_OPEN;
             }
         }
@@ -236,6 +310,18 @@ impl WaterFaces {
                 *f |= IN_SHEET;
             } else {
                 *f &= !IN_SHEET;
+            }
+        }
+        self.refresh_wet();
+    }
+
+    /// Sets every particle's WET_BOTTOM flag from the other two.
+    fn refresh_wet(&mut self) {
+        for i in 0..self.flags.len() {
+            if self.wet_bottom(i) {
+                self.flags[i] |= WET_BOTTOM;
+            } else {
+                self.flags[i] &= !WET_BOTTOM;
             }
         }
     }
@@ -286,32 +372,7 @@ pub fn add_water_drag(
     exposure: &[Real],
     dt: f64,
 ) {
-    if water.drag_coefficient <= 0.0 {
-        return;
-    }
-    let dx = body.lattice.dx;
-    let rho = body.pmb.density;
-    let uz = &body.u[2];
-    let vel = &body.v;
-    let kq = (0.5 * water.density * water.drag_coefficient / dx) as Real;
-    let kmax = (rho / dt) as Real;
-    let (half, inv_dx) = ((0.5 * dx) as Real, (1.0 / dx) as Real);
-    par_force_chunks(&mut body.force, |base, fx, fy, fz| {
-        for l in 0..fz.len() {
-            let i = base + l;
-            let w = exposure[i];
-            if w == 0.0 {
-                continue;
-            }
-            let frac = ((half - (z_ref[i] + uz[i])) * inv_dx).clamp(0.0, 1.0);
-            let (vx, vy, vz) = (vel[0][i], vel[1][i], vel[2][i]);
-            let speed = (vx * vx + vy * vy + vz * vz).sqrt();
-            let k = (kq * w * frac * speed).min(kmax);
-            fx[l] -= k * vx;
-            fy[l] -= k * vy;
-            fz[l] -= k * vz;
-        }
-    });
+    water_pass(body, z_ref, water, None, Some(exposure), dt);
 }
 
 /// Per-particle share of broken bonds, kept up to date from the body's broken-bond list: the

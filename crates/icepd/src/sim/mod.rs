@@ -394,13 +394,17 @@ impl Simulation {
                 w.find_sheet(&self.ice);
             }
         }
-        let w = &self.scenario.water;
-        forces::add_gravity_buoyancy(&mut self.ice, &self.xref[2], w, self.water_faces.as_ref());
         if let Some(e) = &mut self.exposure {
             e.update(&self.ice);
-            let w = &self.scenario.water;
-            forces::add_water_drag(&mut self.ice, &self.xref[2], w, &e.share, dt);
         }
+        forces::add_water_forces(
+            &mut self.ice,
+            &self.xref[2],
+            &self.scenario.water,
+            self.water_faces.as_ref(),
+            self.exposure.as_ref().map(|e| e.share.as_slice()),
+            dt,
+        );
         let t3 = Instant::now();
         let (t4, t5) = self.contact_forces();
         integrator::kick(&mut self.ice, &self.bc, dt);
