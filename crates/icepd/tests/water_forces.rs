@@ -3,6 +3,7 @@
 //! from their definitions — the hydrostatic model's intact sheet and wet bottom faces found
 //! from the broken bonds here, not from the flags `WaterFaces` keeps up to date as bonds
 //! break.
+#![allow(clippy::needless_range_loop)] // particle i, component k: parallel arrays
 use icepd::analysis::fragments;
 use icepd::bonds::Real;
 use icepd::forces::{self, Water};
