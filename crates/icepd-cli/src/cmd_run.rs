@@ -421,6 +421,8 @@ pub fn run(a: &RunArgs) -> Result<()> {
         stop: Some(&STOP),
         info: run_info(),
     };
+    // The previous report's timings: each log line splits the steps since.
+    let mut last_timings: Option<sim::StepTimings> = None;
     let outcome = sim::run_with(&s, &out, &opts, |p| {
         if let Some(b) = &bar {
             b.set_length(p.steps);
@@ -433,7 +435,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
             ));
         } else {
             tracing::info!(
-                "step {:>9}/{}  t {:>8.4} s  Fx {:>10.4} MN  Fy {:>9.4} MN  Fz {:>9.4} MN  broken {:>9}  KE {:.3e} J  {:.2} ms/step",
+                "step {:>9}/{}  t {:>8.4} s  Fx {:>10.4} MN  Fy {:>9.4} MN  Fz {:>9.4} MN  broken {:>9}  KE {:.3e} J  {:.2} ms/step (mean {:.2})",
                 p.step,
                 p.steps,
                 p.time_s,
@@ -442,9 +444,13 @@ pub fn run(a: &RunArgs) -> Result<()> {
                 p.load_n[2] / 1e6,
                 p.broken,
                 p.kinetic_j,
-                1e3 * p.wall_per_step_s
+                1e3 * p.wall_per_step_s,
+                1e3 * p.mean_wall_per_step_s
             );
-            let t = &p.timings;
+            let t = &match last_timings.replace(p.timings) {
+                Some(earlier) => p.timings.since(&earlier),
+                None => p.timings,
+            };
             let total = (t.integrate_s
                 + t.bonds_s
                 + t.body_forces_s

@@ -68,6 +68,19 @@ pub struct StepTimings {
     pub ice_contact_s: f64,
 }
 
+impl StepTimings {
+    /// The time spent in each part between `earlier` and these timings.
+    pub fn since(&self, earlier: &StepTimings) -> StepTimings {
+        StepTimings {
+            integrate_s: self.integrate_s - earlier.integrate_s,
+            bonds_s: self.bonds_s - earlier.bonds_s,
+            body_forces_s: self.body_forces_s - earlier.body_forces_s,
+            structure_contact_s: self.structure_contact_s - earlier.structure_contact_s,
+            ice_contact_s: self.ice_contact_s - earlier.ice_contact_s,
+        }
+    }
+}
+
 /// What `Simulation::resolve` reports before running (used by `icepd check`).
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Resolved {

@@ -67,7 +67,11 @@ pub struct RunProgress {
     pub time_s: f64,
     pub load_n: [f64; 3],
     pub broken: u64,
+    /// Wall time per step since the previous report (s): the current rate, which falls as
+    /// fragments multiply contacts.
     pub wall_per_step_s: f64,
+    /// Wall time per step since this segment of the run started (s).
+    pub mean_wall_per_step_s: f64,
     /// Kinetic energy of the ice (J) and its fastest particle.
     pub kinetic_j: f64,
     pub max_speed_m_per_s: f64,
@@ -346,6 +350,8 @@ pub fn run_with(
     let steps = res.steps;
     let start_step = sim.step;
     let t0 = Instant::now();
+    // The previous progress report: the rate in a report is that of the steps since.
+    let mut last_report = (t0, start_step);
     let every_steps = run.checkpoint_every_steps;
     let every_time = (run.checkpoint_every_min > 0.0)
         .then(|| Duration::from_secs_f64(run.checkpoint_every_min * 60.0));
@@ -466,7 +472,9 @@ pub fn run_with(
                     time_s: sim.time,
                     load_n: f,
                     broken: sim.ice.bonds_broken(),
-                    wall_per_step_s: t0.elapsed().as_secs_f64()
+                    wall_per_step_s: last_report.0.elapsed().as_secs_f64()
+                        / (sim.step - last_report.1).max(1) as f64,
+                    mean_wall_per_step_s: t0.elapsed().as_secs_f64()
                         / (sim.step - start_step).max(1) as f64,
                     timings: sim.timings,
                     ice_contact_pairs: sim.ice_contact.pairs,
@@ -474,6 +482,7 @@ pub fn run_with(
                     ice_contact_rebuilds: sim.ice_contact.rebuilds,
                     structure_candidates: sim.structure_contact.evaluated,
                 });
+                last_report = (Instant::now(), sim.step);
             }
         }
     })();
