@@ -209,8 +209,8 @@ fn water_pass(
     });
 }
 
-/// [`hydrostatic_force`] of a particle with [`WaterFaces`] flags `fl`, both cases computed
-/// and one selected (the same bits, without a branch).
+/// [`hydrostatic_force`] of a particle with [`WaterFaces`] flags `fl`: every case computed and
+/// one selected, so that the force loop has no branch.
 #[inline(always)]
 fn hydrostatic_lane(z: f64, dx: f64, rho_ice: f64, water: &Water, fl: u8) -> f64 {
     let flooded = gravity_buoyancy(z, dx, rho_ice, water);
@@ -347,16 +347,12 @@ impl WaterFaces {
 /// elsewhere Eq. 9's [`gravity_buoyancy`].
 #[inline]
 pub fn hydrostatic_force(z: f64, dx: f64, rho_ice: f64, water: &Water, sheet: Option<bool>) -> f64 {
-    match sheet {
-        None => gravity_buoyancy(z, dx, rho_ice, water),
-        Some(wet_bottom) => {
-            let mut f = -water.gravity * rho_ice;
-            if wet_bottom {
-                f += water.density * water.gravity * (0.5 * dx - z).max(0.0) / dx;
-            }
-            f
-        }
-    }
+    let fl = match sheet {
+        None => 0,
+        Some(false) => IN_SHEET,
+        Some(true) => IN_SHEET | WET_BOTTOM,
+    };
+    hydrostatic_lane(z, dx, rho_ice, water, fl)
 }
 
 /// Adds the quadratic drag of still water on broken ice (force densities) to `body.force`.
