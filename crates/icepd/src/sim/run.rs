@@ -67,7 +67,7 @@ pub struct RunProgress {
     pub time_s: f64,
     pub load_n: [f64; 3],
     pub broken: u64,
-    /// Wall time per step since the previous report (s): the current rate, which falls as
+    /// Wall time per step since the previous report (s): the current cost, which grows as
     /// fragments multiply contacts.
     pub wall_per_step_s: f64,
     /// Wall time per step since this segment of the run started (s).
