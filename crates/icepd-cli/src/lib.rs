@@ -12,6 +12,7 @@ pub mod cmd_croasdale;
 pub mod cmd_iso19906;
 pub mod cmd_lindqvist;
 pub mod cmd_period;
+pub mod cmd_plot;
 pub mod cmd_riska;
 pub mod cmd_run;
 pub mod cmd_sweep;
@@ -59,6 +60,8 @@ pub enum Command {
     Verify(cmd_verify::VerifyArgs),
     /// Dominant period of a load history (`DIR/ice_load.csv`), as the run summary computes it.
     Period(cmd_period::PeriodArgs),
+    /// Redraw a run's load-history plot (`DIR/plots/ice_load.png`) from its `ice_load.csv`.
+    Plot(cmd_plot::PlotArgs),
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -306,6 +309,7 @@ fn run_in_pool(cli: Cli) -> Result<()> {
         Command::Sweep(a) => cmd_sweep::run(&a),
         Command::Verify(a) => cmd_verify::run(&a),
         Command::Period(a) => cmd_period::run(&a),
+        Command::Plot(a) => cmd_plot::run(&a),
     };
     tracing::info!(
         "done in {:.1} s, peak memory {:.1} MB",

@@ -746,6 +746,31 @@ fn period_reads_a_load_history_and_names_a_missing_column() {
 }
 
 #[test]
+fn plot_redraws_a_load_history_and_names_a_missing_file() {
+    let d = scratch("plot");
+    let mut csv = String::from("t_s,fx_n,fy_n,fz_n,resistance_n\n");
+    for i in 0..500 {
+        let t = 0.01 * i as f64;
+        let r = 1e4 * (1.0 + (3.0 * t).sin());
+        csv.push_str(&format!("{t},{},{},{},{r}\n", -r, 0.1 * r, 2.0 * r));
+    }
+    std::fs::write(d.join("ice_load.csv"), csv).unwrap();
+    let (code, out, err) = icepd(&["plot", "."], &d);
+    assert_eq!(code, 0, "{err}");
+    let png = d.join("plots").join("ice_load.png");
+    assert_eq!(out.trim(), "./plots/ice_load.png");
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    let (code, _, err) = icepd(&["plot", "no-such-run"], &d);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("no-such-run/ice_load.csv"), "{err}");
+    std::fs::write(d.join("ice_load.csv"), "t_s,fx_n\n0,1\n").unwrap();
+    let (code, _, err) = icepd(&["plot", "."], &d);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("fy_n"), "{err}");
+}
+
+#[test]
 fn croasdale_json_and_a_bad_slope() {
     let d = scratch("croasdale");
     let (code, out, err) = icepd(&["croasdale", "--width", "2", "--json"], &d);

@@ -292,6 +292,52 @@ fn finite_runs(xs: &[f64], ys: &[f64]) -> Vec<Vec<(f64, f64)>> {
     runs
 }
 
+/// The points of `run` that a line `px` pixels wide over `x_range` shows: where a pixel column
+/// holds more than four points, only its first, lowest, highest and last, in their order (the
+/// M4 aggregation of Jugel et al., VLDB 2014), which draws the same pixels as all of them.
+fn pixel_envelope(run: &[(f64, f64)], x_range: (f64, f64), px: u32) -> Vec<(f64, f64)> {
+    if run.len() <= 4 * px as usize {
+        return run.to_vec();
+    }
+    let (x0, x1) = x_range;
+    let scale = f64::from(px) / (x1 - x0);
+    let column = |x: f64| ((x - x0) * scale).floor();
+    let mut out = Vec::with_capacity(4 * px as usize + 4);
+    let mut start = 0;
+    while start < run.len() {
+        let col = column(run[start].0);
+        let mut end = start + 1;
+        while end < run.len() && column(run[end].0) == col {
+            end += 1;
+        }
+        let bucket = &run[start..end];
+        if bucket.len() <= 4 {
+            out.extend_from_slice(bucket);
+        } else {
+            let (mut lo, mut hi) = (0, 0);
+            for (i, p) in bucket.iter().enumerate() {
+                if p.1 < bucket[lo].1 {
+                    lo = i;
+                }
+                if p.1 > bucket[hi].1 {
+                    hi = i;
+                }
+            }
+            let mut keep = [0, lo, hi, bucket.len() - 1];
+            keep.sort_unstable();
+            let mut last = usize::MAX;
+            for i in keep {
+                if i != last {
+                    out.push(bucket[i]);
+                    last = i;
+                }
+            }
+        }
+        start = end;
+    }
+    out
+}
+
 /// Renders to a temporary `.png` next to `path` with `draw`, then renames it into place.
 fn render_png<F>(path: &Path, width: u32, height: u32, draw: F) -> Result<(), OutputError>
 where
@@ -378,6 +424,7 @@ pub fn line_plot_png(path: impl AsRef<Path>, plot: &LinePlot) -> Result<(), Outp
             .draw()
             .map_err(plot_err)?;
 
+        let plot_px = chart.plotting_area().dim_in_pixel().0.max(1);
         let marker = (lay.line * 2).max(3);
         let mut palette = PALETTE.iter().cycle();
         for (series, runs) in plot.series.iter().zip(&runs) {
@@ -389,9 +436,16 @@ pub fn line_plot_png(path: impl AsRef<Path>, plot: &LinePlot) -> Result<(), Outp
             let with_line = series.style != SeriesStyle::Markers;
             let with_markers = series.style != SeriesStyle::Line;
             if with_line {
-                for run in runs.iter().skip(1) {
+                for run in runs {
+                    let pts = pixel_envelope(run, x_range, plot_px);
+                    // One path element per segment: plotters fills a thick path as a single
+                    // polygon (even-odd), which leaves holes where a dense history doubles
+                    // back on itself; each segment's own quad does not.
                     chart
-                        .draw_series(LineSeries::new(run.iter().copied(), line_style))
+                        .draw_series(
+                            pts.windows(2)
+                                .map(|w| PathElement::new(vec![w[0], w[1]], line_style)),
+                        )
                         .map_err(plot_err)?;
                 }
             }
@@ -404,14 +458,9 @@ pub fn line_plot_png(path: impl AsRef<Path>, plot: &LinePlot) -> Result<(), Outp
                     )
                     .map_err(plot_err)?;
             }
-            // The legend entry rides on one (possibly empty) line series.
-            let first: Vec<(f64, f64)> = if with_line {
-                runs.first().cloned().unwrap_or_default()
-            } else {
-                Vec::new()
-            };
+            // The legend entry rides on an empty series.
             let anno = chart
-                .draw_series(LineSeries::new(first, line_style))
+                .draw_series(LineSeries::new(Vec::<(f64, f64)>::new(), line_style))
                 .map_err(plot_err)?;
             if plot.legend != LegendPosition::Hidden && !series.name.is_empty() {
                 let seg = (lay.label * 1.5) as i32;
@@ -842,6 +891,38 @@ mod tests {
         let sy = (y.1 - y.0) / 250.0;
         assert!((sx - sy).abs() < 1e-12);
         assert!((x.1 - x.0 - 10.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn pixel_envelope_keeps_each_columns_extremes_in_order() {
+        // 10 columns over [0, 1), 100 points per column: y rises to 30 (k = 30), falls to
+        // -50 (k = 80), rises again to -1 (k = 99).
+        let run: Vec<(f64, f64)> = (0..1000)
+            .map(|i| {
+                let x = (i as f64 + 0.5) / 1000.0;
+                let k = (i % 100) as f64;
+                let y = if k <= 30.0 {
+                    k
+                } else if k <= 80.0 {
+                    30.0 - 1.6 * (k - 30.0)
+                } else {
+                    k - 100.0
+                };
+                (x, y + (i / 100) as f64)
+            })
+            .collect();
+        let out = super::pixel_envelope(&run, (0.0, 1.0), 10);
+        assert_eq!(out.len(), 40);
+        for (c, four) in out.chunks(4).enumerate() {
+            let ys: Vec<f64> = four.iter().map(|p| p.1 - c as f64).collect();
+            assert_eq!(ys, [0.0, 30.0, -50.0, -1.0], "column {c}");
+            assert!(
+                four.windows(2).all(|w| w[0].0 < w[1].0),
+                "out of order: {four:?}"
+            );
+        }
+        // A short run is returned unchanged.
+        assert_eq!(super::pixel_envelope(&run[..30], (0.0, 1.0), 10), run[..30]);
     }
 
     #[test]

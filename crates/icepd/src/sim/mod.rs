@@ -24,6 +24,7 @@ mod pictures;
 mod resume;
 mod run;
 
+pub use pictures::replot_loads;
 use pictures::*;
 pub use resume::*;
 pub use run::*;

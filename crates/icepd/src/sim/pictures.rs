@@ -29,6 +29,31 @@ pub(super) fn plot_loads(
     Ok(())
 }
 
+/// Redraws `DIR/plots/ice_load.png` from `DIR/ice_load.csv`, as `run` draws it at the end of a
+/// run (for results drawn by an earlier version, or a run stopped before its end). Returns the
+/// plot's path.
+pub fn replot_loads(dir: &Path) -> Result<PathBuf, SimError> {
+    let csv = dir.join("ice_load.csv");
+    if !csv.is_file() {
+        return Err(SimError::Input(format!(
+            "{}: no such file (the load history `icepd run` writes)",
+            csv.display()
+        )));
+    }
+    let [ts, fx, fy, fz] =
+        output::read_columns(&csv, ["t_s", "fx_n", "fy_n", "fz_n"]).ok_or_else(|| {
+            SimError::Input(format!(
+                "{}: not a load history (needs the columns t_s, fx_n, fy_n, fz_n with numbers)",
+                csv.display()
+            ))
+        })?;
+    if ts.is_empty() {
+        return Err(SimError::Input(format!("{}: no rows", csv.display())));
+    }
+    plot_loads(dir, &ts, &fx, &fy, &fz)?;
+    Ok(dir.join("plots").join("ice_load.png"))
+}
+
 /// Writes a snapshot: VTU frames, damage images, fragment statistics. Returns the fragment count.
 pub(super) fn snapshot(
     sim: &Simulation,
