@@ -58,6 +58,10 @@ pub struct BenchArgs {
     /// 5.1 case at first contact: the late steps of a run, with the ice broken.
     #[arg(long, value_name = "DIR")]
     pub from: Option<std::path::PathBuf>,
+    /// `--case ship`: steps as `icepd run` takes them, each step's last half kick done in the
+    /// next step's first pass (on), or every step complete on its own (off); the same results.
+    #[arg(long, value_enum, default_value_t = crate::OnOff::On)]
+    pub fused_kick: crate::OnOff,
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
@@ -195,14 +199,23 @@ fn ship(a: &BenchArgs, contact_only: bool) -> Result<serde_json::Value> {
         }
     } else {
         for k in 0..a.steps {
-            let f = sim.step();
+            let f = ship_step(&mut sim, a.fused_kick);
             if k % s.run.load_every as u64 == 0 {
                 csv.push(f);
             }
         }
+        sim.finish_kick();
     }
     let secs = t.elapsed().as_secs_f64();
     Ok(ship_json(&sim, kernel, bonds, a.steps, secs, contact_only))
+}
+
+/// One step of the ship benchmark, with or without the fused half kick.
+fn ship_step(sim: &mut icepd::sim::Simulation, fused: crate::OnOff) -> [f64; 3] {
+    match fused {
+        crate::OnOff::On => sim.step_deferring_kick(),
+        crate::OnOff::Off => sim.step(),
+    }
 }
 
 /// `--case ship|contact --from DIR`: steps on from a run's checkpoint, in memory (the run's
@@ -230,9 +243,10 @@ fn ship_from(
         if contact_only {
             sim.contact_forces();
         } else {
-            sim.step();
+            ship_step(&mut sim, a.fused_kick);
         }
     }
+    sim.finish_kick();
     let secs = t.elapsed().as_secs_f64();
     let mut out = ship_json(&sim, kernel, bonds, a.steps, secs, contact_only);
     out["from"] = serde_json::json!(dir.display().to_string());

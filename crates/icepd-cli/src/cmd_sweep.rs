@@ -93,8 +93,9 @@ pub fn run(a: &SweepArgs) -> Result<()> {
             total,
             threads,
         } => tracing::info!(
-            "case {case}: running ({}/{total}, {threads} threads)",
-            index + 1
+            "case {case}: running ({}/{total}, {threads} thread{})",
+            index + 1,
+            if threads == 1 { "" } else { "s" }
         ),
         Event::Progress { case, progress: p } => {
             let mut l = last_log.lock().unwrap_or_else(|e| e.into_inner());

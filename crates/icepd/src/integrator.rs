@@ -124,6 +124,11 @@ impl MotionBound {
 
 /// [`kick_drift`], and in the same pass over the particles the current positions
 /// `pos = xref + u` and the growth of the motion bound.
+///
+/// With `pending_kick`, the second half kick of the previous step (left pending by the caller,
+/// with the same forces) is applied first in the same pass: `v += a·dt/2` twice, the same
+/// arithmetic as [`kick`] then `kick_drift`, so the result is the same bit for bit, with one
+/// pass over v and the forces less.
 pub fn kick_drift_tracked(
     body: &mut PdBody,
     bc: &BoundaryGroups,
@@ -131,6 +136,7 @@ pub fn kick_drift_tracked(
     xref: &[Vec<Real>; 3],
     pos: &mut [Vec<Real>; 3],
     motion: &mut MotionBound,
+    pending_kick: bool,
 ) {
     let tables = GroupTables::new(bc, body.pmb.density);
     let n = body.len();
@@ -156,7 +162,11 @@ pub fn kick_drift_tracked(
             |(ci, (((((((((ux, uy), uz), vx), vy), vz), px), py), pz), travel))| {
                 let base = ci * CH;
                 let (mut u, mut v) = ([ux, uy, uz], [vx, vy, vz]);
-                update_chunk::<true>(&tables, bc, f, base, &mut u, &mut v, dt);
+                if pending_kick {
+                    update_chunk::<true, true>(&tables, bc, f, base, &mut u, &mut v, dt);
+                } else {
+                    update_chunk::<true, false>(&tables, bc, f, base, &mut u, &mut v, dt);
+                }
                 for (k, p) in [px, py, pz].into_iter().enumerate() {
                     let x = &xref[k][base..base + p.len()];
                     for ((p, x), u) in p.iter_mut().zip(x).zip(u[k].iter()) {
@@ -248,18 +258,19 @@ fn update(body: &mut PdBody, bc: &BoundaryGroups, dt: f64, drift: bool) {
         .for_each(|(ci, (((((ux, uy), uz), vx), vy), vz))| {
             let (mut u, mut v) = ([ux, uy, uz], [vx, vy, vz]);
             if drift {
-                update_chunk::<true>(&tables, bc, f, ci * CH, &mut u, &mut v, dt);
+                update_chunk::<true, false>(&tables, bc, f, ci * CH, &mut u, &mut v, dt);
             } else {
-                update_chunk::<false>(&tables, bc, f, ci * CH, &mut u, &mut v, dt);
+                update_chunk::<false, false>(&tables, bc, f, ci * CH, &mut u, &mut v, dt);
             }
         });
 }
 
-/// The Verlet update of the particles `base..base + u[0].len()`. The loop is branch-free
-/// (selects), so the compiler vectorises it also in chunks holding fixed particles.
+/// The Verlet update of the particles `base..base + u[0].len()`: a half kick, after a first
+/// one (the previous step's second) with `PRE_KICK`, and the drift with `DRIFT`. The loop is
+/// branch-free (selects), so the compiler vectorises it also in chunks holding fixed particles.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn update_chunk<const DRIFT: bool>(
+fn update_chunk<const DRIFT: bool, const PRE_KICK: bool>(
     tables: &GroupTables,
     bc: &BoundaryGroups,
     f: &crate::bonds::Field3,
@@ -283,6 +294,9 @@ fn update_chunk<const DRIFT: bool>(
             if tables.free[id as usize] {
                 let fk = &f[k][base + a..base + b];
                 for ((u, v), f) in uk.iter_mut().zip(vk.iter_mut()).zip(fk) {
+                    if PRE_KICK {
+                        *v += *f * inv_rho * hdt;
+                    }
                     *v += *f * inv_rho * hdt;
                     if DRIFT {
                         *u += *v * dtr;
@@ -785,7 +799,7 @@ mod tests {
     /// covers every particle's true displacement (measured in f64) without exceeding the sum of
     /// the per-step maxima by more than its margins.
     #[test]
-    fn tracked_drift_matches_the_plain_drift_and_bounds_the_motion() {
+    fn tracked_drift_matches_the_plain_kicks_and_drift_and_bounds_the_motion() {
         let dx = 0.1;
         let lattice = Lattice::new([37, 5, 3], dx, [0.0; 3]);
         let mk = || {
@@ -819,9 +833,14 @@ mod tests {
         let dt = 1e-4;
         let start: [Vec<f64>; 3] = std::array::from_fn(|_| vec![0.0; n]);
         let mut per_step_max = vec![0.0f64; motion.travel.len()];
-        for _ in 0..200 {
+        for step in 0..200 {
             let before: [Vec<Real>; 3] = std::array::from_fn(|k| a.u[k].to_vec());
-            kick_drift_tracked(&mut a, &bc, dt, &xref, &mut pos, &mut motion);
+            // Every third step with the previous step's half kick fused in.
+            let pending = step % 3 == 1;
+            kick_drift_tracked(&mut a, &bc, dt, &xref, &mut pos, &mut motion, pending);
+            if pending {
+                kick(&mut b, &bc, dt);
+            }
             kick_drift(&mut b, &bc, dt);
             for blk in 0..per_step_max.len() {
                 let mut m = 0.0f64;

@@ -57,6 +57,10 @@ pub struct Simulation {
     pub exposure: Option<forces::Exposure>,
     /// The intact sheet and its wet bottom faces, for the hydrostatic buoyancy (None with Eq. 9).
     pub water_faces: Option<forces::WaterFaces>,
+    /// The last step's second half kick has not been applied yet
+    /// ([`Simulation::step_deferring_kick`]): `ice.v` is the mid-step velocity until
+    /// [`Simulation::finish_kick`] or the next step.
+    kick_pending: bool,
 }
 
 /// Accumulated wall time of the parts of a step (s).
@@ -292,6 +296,7 @@ impl Simulation {
             timings: StepTimings::default(),
             exposure,
             water_faces,
+            kick_pending: false,
         })
     }
 
@@ -385,6 +390,16 @@ impl Simulation {
 
     /// One velocity-Verlet step of ice and structure; returns the ice load on the structure.
     pub fn step(&mut self) -> [f64; 3] {
+        let load = self.step_deferring_kick();
+        self.finish_kick();
+        load
+    }
+
+    /// [`Simulation::step`] without its last half kick, which the next step applies in its
+    /// first pass over the particles (one pass less, the same results bit for bit). Until
+    /// then `ice.v` holds the mid-step velocities: call [`Simulation::finish_kick`] before
+    /// reading velocities, energies or writing a checkpoint.
+    pub fn step_deferring_kick(&mut self) -> [f64; 3] {
         let dt = self.dt;
         let t0 = Instant::now();
         // The drift also writes the current positions x + u and the motion bound.
@@ -395,6 +410,7 @@ impl Simulation {
             &self.xref,
             &mut self.pos,
             &mut self.motion,
+            std::mem::take(&mut self.kick_pending),
         );
         self.time += dt;
         self.step += 1;
@@ -421,15 +437,28 @@ impl Simulation {
         );
         let t3 = Instant::now();
         let (t4, t5) = self.contact_forces();
-        integrator::kick(&mut self.ice, &self.bc, dt);
-        let t6 = Instant::now();
+        self.kick_pending = true;
         let tm = &mut self.timings;
-        tm.integrate_s += (t1 - t0).as_secs_f64() + (t6 - t5).as_secs_f64();
+        tm.integrate_s += (t1 - t0).as_secs_f64();
         tm.bonds_s += (t2 - t1).as_secs_f64();
         tm.body_forces_s += (t3 - t2).as_secs_f64();
         tm.structure_contact_s += (t4 - t3).as_secs_f64();
         tm.ice_contact_s += (t5 - t4).as_secs_f64();
         self.load
+    }
+
+    /// Applies the half kick a [`Simulation::step_deferring_kick`] left pending (none: nothing).
+    pub fn finish_kick(&mut self) {
+        if std::mem::take(&mut self.kick_pending) {
+            let t0 = Instant::now();
+            integrator::kick(&mut self.ice, &self.bc, self.dt);
+            self.timings.integrate_s += t0.elapsed().as_secs_f64();
+        }
+    }
+
+    /// Whether a half kick is pending ([`Simulation::step_deferring_kick`]).
+    pub fn kick_pending(&self) -> bool {
+        self.kick_pending
     }
 
     /// Adds the ice–ice and the structure–ice (Eq. 10–11, sets `self.load`) contact forces at

@@ -366,6 +366,7 @@ pub fn run_with(
                 .first()
                 .is_some_and(|t| sim.time >= t - 1e-12);
             if at_interval || at_listed {
+                sim.finish_kick();
                 st.last_fragments =
                     snapshot(&sim, dir, &mut pvd_ice, &mut pvd_str, &mut frag_csv)? as u64;
                 while run.snapshot_interval_s > 0.0 && st.next_snapshot <= sim.time + 1e-12 {
@@ -380,12 +381,14 @@ pub fn run_with(
                 }
             }
             if sim.step >= steps {
+                sim.finish_kick();
                 return Ok(None);
             }
             let stop = opts.stop.is_some_and(|s| s.load(Ordering::SeqCst));
             let due_steps = every_steps > 0 && sim.step > start_step && sim.step % every_steps == 0;
             let due_time = every_time.is_some_and(|d| last_checkpoint.elapsed() >= d);
             if stop || due_steps || due_time {
+                sim.finish_kick();
                 // Only a state that passes the blow-up checks becomes the checkpoint.
                 check_health(&sim, st.work_in)?;
                 st.load_rows = csv.rows();
@@ -415,8 +418,11 @@ pub fn run_with(
                     }));
                 }
             }
-            let f = sim.step();
+            // The step's last half kick waits for the next step's first pass unless
+            // something below reads the velocities (`finish_kick`).
+            let f = sim.step_deferring_kick();
             if !(f[0].is_finite() && f[1].is_finite() && f[2].is_finite()) {
+                sim.finish_kick();
                 return Err(blow_up(
                     &sim,
                     None,
@@ -437,6 +443,7 @@ pub fn run_with(
             let row_due = sim.step % run.load_every as u64 == 0 || sim.step == steps;
             let log_due = sim.step % run.log_every as u64 == 0 || sim.step == steps;
             let health = if row_due || log_due {
+                sim.finish_kick();
                 // Before the row is written, so the CSV never gets a row of a blown-up state.
                 Some(check_health(&sim, st.work_in)?)
             } else {
