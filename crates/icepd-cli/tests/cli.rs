@@ -232,6 +232,36 @@ fn every_bad_input_exits_2_naming_file_line_value_and_range_and_writes_nothing()
             &["run.load_every", "≥ 1"],
         ),
         ("\nlayers = 3", "\nlayers = = 3", &["column"]),
+        (
+            "boundary_layers = 3",
+            "boundary_layers = 20",
+            &[
+                "ice.boundary_layers",
+                "20",
+                "min(nx, ny) = 40",
+                "at most 19",
+            ],
+        ),
+        (
+            "gravity = 9.81\n",
+            "gravity = 9.81\n\n[contact]\nfriction = 1.5",
+            &["contact.friction", "1.5", "[0, 1]"],
+        ),
+        (
+            "gravity = 9.81\n",
+            "gravity = 9.81\n\n[contact]\ncrushing_pressure_pa = -1",
+            &["contact.crushing_pressure_pa", "-1", "[0, 1e9]"],
+        ),
+        (
+            "length_m = 50.0",
+            "length_m = 50.0\npoisson = -0.2",
+            &["ship.poisson", "-0.2", "[0, 0.5)"],
+        ),
+        (
+            "length_m = 50.0",
+            "length_m = 50.0\nfriction = 1.2",
+            &["ship.friction", "1.2", "cos φ / sin β"],
+        ),
     ];
     for (k, (from, to, expect)) in cases.iter().enumerate() {
         let text = demo_with(from, to);

@@ -112,7 +112,8 @@ impl Edge {
 pub struct IceConfig {
     /// Sheet length along the sailing direction x (m); the ship enters at x = 0.
     pub length_m: f64,
-    /// Sheet width across (y), centred on the ship's track (m).
+    /// Sheet width across (y), centred on y = 0 (m); the structure's track is at
+    /// `structure.track_offset_m`.
     pub width_m: f64,
     pub thickness_m: f64,
     /// Particles through the thickness; dx = thickness / layers.
@@ -612,7 +613,11 @@ impl Scenario {
             return Err(bad(
                 "ice.boundary_layers",
                 i.boundary_layers,
-                format!("must be < {} (half the sheet)", nx.min(ny) / 2),
+                format!(
+                    "2 × boundary_layers must be < min(nx, ny) = {}: at most {}",
+                    nx.min(ny),
+                    (nx.min(ny) - 1) / 2
+                ),
             ));
         }
         let w = &self.water;
@@ -680,7 +685,7 @@ impl Scenario {
             return Err(bad(
                 key,
                 given,
-                "the structure must move into the ice: speed in (0, 50) m/s (0 < speed_kn < 97)",
+                "the structure must move into the ice: speed in (0, 50) m/s (0 < speed_kn < 97.19)",
             ));
         }
         if !(self.structure.start_gap_m.is_finite() && self.structure.start_gap_m >= 0.0) {
@@ -738,6 +743,16 @@ impl Scenario {
             ));
         }
         pos("contact.exit_speed_m_s", c.exit_speed_m_s)?;
+        if !(c.friction >= 0.0 && c.friction <= 1.0) {
+            return Err(bad("contact.friction", c.friction, "μ must be in [0, 1]"));
+        }
+        if !(c.crushing_pressure_pa >= 0.0 && c.crushing_pressure_pa <= 1e9) {
+            return Err(bad(
+                "contact.crushing_pressure_pa",
+                c.crushing_pressure_pa,
+                "must be in [0, 1e9] Pa (0: no cap)",
+            ));
+        }
         let r = &self.run;
         pos("run.duration_s", r.duration_s)?;
         if !(r.checkpoint_every_min.is_finite() && r.checkpoint_every_min >= 0.0) {
@@ -807,14 +822,27 @@ impl Scenario {
         for (k, v, lo, hi) in [
             ("ship.stem_angle_deg", s.stem_angle_deg, 0.0, 90.0),
             ("ship.waterline_angle_deg", s.waterline_angle_deg, 0.0, 90.0),
-            ("ship.poisson", s.poisson, -1.0, 0.5),
         ] {
             if !(v > lo && v < hi) {
                 return Err(bad(k, v, format!("must be in ({lo}, {hi})")));
             }
         }
-        if !(s.friction.is_finite() && s.friction >= 0.0) {
-            return Err(bad("ship.friction", s.friction, "must be ≥ 0"));
+        if !(s.poisson >= 0.0 && s.poisson < 0.5) {
+            return Err(bad("ship.poisson", s.poisson, "must be in [0, 0.5)"));
+        }
+        // Lindqvist's crushing term (Eq. 12) has 1 − μ sin β / cos φ in its denominator.
+        let beta = s.stem_angle_deg.to_radians();
+        let phi =
+            crate::empirical::flare_angle_deg(s.stem_angle_deg, s.waterline_angle_deg).to_radians();
+        let lock = phi.cos() / beta.sin();
+        if !(s.friction >= 0.0 && s.friction <= 1.0 && s.friction < lock) {
+            return Err(bad(
+                "ship.friction",
+                s.friction,
+                format!(
+                    "must be in [0, 1] and below cos φ / sin β = {lock:.4} for these angles (Lindqvist's Eq. 12)"
+                ),
+            ));
         }
         Ok(())
     }

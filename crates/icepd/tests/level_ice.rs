@@ -173,6 +173,16 @@ fn scenario_errors_name_the_key_and_range() {
         e.contains("ship.parallel_length_m") && e.contains("90") && e.contains("85.1"),
         "{e}"
     );
+    // Lindqvist's Eq. 12 locks at μ = cos φ / sin β: for β = α = 80°, φ = atan(tan β / sin α)
+    // = 80.15° and the limit is cos φ / sin β = 0.1737.
+    let steep = cylinder_scenario(2.0, 1.0, 0.0)
+        + "[ship]\nstem_angle_deg = 80.0\nwaterline_angle_deg = 80.0\nfriction = 0.18\n";
+    let e = Scenario::from_toml(&steep).unwrap_err().to_string();
+    assert!(
+        e.contains("ship.friction") && e.contains("0.18") && e.contains("0.1737"),
+        "{e}"
+    );
+    assert!(Scenario::from_toml(&steep.replace("friction = 0.18", "friction = 0.17")).is_ok());
 }
 
 fn tempdir() -> std::path::PathBuf {

@@ -501,9 +501,10 @@ impl Simulation {
     }
 
     /// Lindqvist's resistance for this scenario's ship, ice and speed (no submersion term);
-    /// None unless the structure is a ship bow.
+    /// None unless the structure is a ship bow and the formula applies (it needs g > 0).
     pub fn lindqvist_resistance(&self) -> Option<f64> {
-        is_ship(&self.scenario).then(|| lindqvist_resistance(&self.scenario))
+        (is_ship(&self.scenario) && lindqvist_input(&self.scenario).validate().is_ok())
+            .then(|| lindqvist_resistance(&self.scenario))
     }
 }
 
@@ -546,7 +547,12 @@ pub fn is_ship(s: &Scenario) -> bool {
 /// Lindqvist's resistance for a scenario's ship, ice and speed (no submersion term), without
 /// building the lattice (sweeps draw the empirical curve between their cases).
 pub fn lindqvist_resistance(s: &Scenario) -> f64 {
-    let input = LindqvistInput {
+    lindqvist(&lindqvist_input(s)).r_n
+}
+
+/// Lindqvist's input for a scenario's ship, ice and speed (no submersion term).
+pub fn lindqvist_input(s: &Scenario) -> LindqvistInput {
+    LindqvistInput {
         length_m: s.ship.length_m,
         breadth_m: s.ship.breadth_m,
         draught_m: s.ship.draught_m,
@@ -563,8 +569,7 @@ pub fn lindqvist_resistance(s: &Scenario) -> f64 {
         gravity: s.water.gravity,
         with_submersion: false,
         ..LindqvistInput::default()
-    };
-    lindqvist(&input).r_n
+    }
 }
 
 /// Riska's resistance for a scenario's ship (with its `bow_length_m`, default the bow
