@@ -470,6 +470,20 @@ pub fn run(a: &RunArgs) -> Result<()> {
                 p.ice_contact_candidates,
                 p.ice_contact_rebuilds
             );
+            let e = &p.energy;
+            if e.structure_work_j > 0.0 {
+                let pc = |x: f64| 100.0 * x / e.structure_work_j;
+                let opt = |x: Option<f64>| x.map_or("?".into(), |x| format!("{:.0}%", pc(x)));
+                tracing::info!(
+                    "    energy: structure's work {:.4e} J = kinetic {:.0}% + bonds {:.0}% + fracture {} + gravity and buoyancy {:.0}% + rest {}",
+                    e.structure_work_j,
+                    pc(e.kinetic_j),
+                    pc(e.bond_elastic_j),
+                    opt(e.fracture_j),
+                    pc(e.water_potential_j),
+                    opt(e.remainder_j)
+                );
+            }
         }
     });
     if let Some(b) = &bar {

@@ -26,8 +26,12 @@ use std::io::{self, BufReader, Read, Seek, SeekFrom, Write};
 use std::path::Path;
 
 pub const MAGIC: [u8; 8] = *b"ICEPDCKP";
-/// Version of the payload layout; bumped whenever what is written changes.
-pub const VERSION: u32 = 1;
+/// Version of the payload layout; bumped whenever what is written changes. Version 2 appends
+/// the energy of the bonds broken so far (one f64) to version 1's payload.
+pub const VERSION: u32 = 2;
+/// The oldest version this build still reads (a version-1 checkpoint resumes with the broken
+/// bonds' energy unknown).
+pub const OLDEST_READABLE: u32 = 1;
 const HEADER_LEN: u64 = 8 + 4 + 4 + 8 + 8 + 4;
 
 /// Why a checkpoint cannot be written or used.
@@ -37,7 +41,7 @@ pub enum CheckpointError {
     Io(#[from] io::Error),
     #[error("not an icepd checkpoint (bad magic bytes)")]
     NotACheckpoint,
-    #[error("checkpoint format version {found}; this icepd reads version {VERSION}")]
+    #[error("checkpoint format version {found}; this icepd reads versions {OLDEST_READABLE} to {VERSION}")]
     Version { found: u32 },
     #[error(
         "checkpoint holds {found}-byte reals; this build uses {expected}-byte reals (f64 feature)"
@@ -83,7 +87,7 @@ fn read_header_from(f: &mut impl Read) -> Result<Header, CheckpointError> {
         payload_len: u64_at(24),
         crc: u32_at(32),
     };
-    if header.version != VERSION {
+    if !(OLDEST_READABLE..=VERSION).contains(&header.version) {
         return Err(CheckpointError::Version {
             found: header.version,
         });

@@ -224,6 +224,57 @@ fn hydrostatic_lane(z: f64, dx: f64, rho_ice: f64, water: &Water, fl: u8) -> f64
     }
 }
 
+/// ∫_z^∞ of the submerged fraction (m): the potential of Eq. 9's buoyancy per unit
+/// ρ_w g, zero above the water, (dx/2 − z)²/2dx while the particle goes under, and growing by
+/// the depth once it is under.
+fn submerged_integral(z: f64, dx: f64) -> f64 {
+    let h = 0.5 * dx;
+    if z >= h {
+        0.0
+    } else if z >= h - dx {
+        (h - z).powi(2) / (2.0 * dx)
+    } else {
+        0.5 * dx + (h - dx - z)
+    }
+}
+
+/// Potential energy (J) of gravity and buoyancy, relative to the reference heights `z_ref`:
+/// Σ V (U(z_ref + u_z) − U(z_ref)) over the particles, with U the potential whose force is the
+/// one [`add_water_forces`] applies to the particle now (Eq. 9, or with `faces` the hydrostatic
+/// sheet's: a wet bottom face the spring ρ_w g ((dx/2 − z)⁺)²/2dx, an interior particle its
+/// weight alone). Damping and drag have no potential. A particle that changes law (a fragment
+/// leaving the sheet) changes its U: the energy budget counts that jump with the dissipation.
+pub fn water_potential_energy(
+    body: &PdBody,
+    z_ref: &[Real],
+    water: &Water,
+    faces: Option<&WaterFaces>,
+) -> f64 {
+    let dx = body.lattice.dx;
+    let vol = body.lattice.volume();
+    let (g, rw, ri) = (water.gravity, water.density, body.pmb.density);
+    let u = |z: f64, fl: Option<u8>| -> f64 {
+        let buoy = match fl {
+            Some(f) if f & IN_SHEET != 0 => {
+                if f & WET_BOTTOM != 0 {
+                    (0.5 * dx - z).max(0.0).powi(2) / (2.0 * dx)
+                } else {
+                    0.0
+                }
+            }
+            _ => submerged_integral(z, dx),
+        };
+        g * (ri * z + rw * buoy)
+    };
+    let mut e = 0.0;
+    for (i, (&zr, &uz)) in z_ref.iter().zip(&body.u[2]).enumerate() {
+        let fl = faces.map(|w| w.flags[i]);
+        let (z0, z) = (zr as f64, (zr + uz) as f64);
+        e += u(z, fl) - u(z0, fl);
+    }
+    e * vol
+}
+
 /// Which particles belong to the intact sheet and which of them have water under them, for
 /// [`Buoyancy::Hydrostatic`], one byte each.
 #[derive(Clone, Debug, Default)]

@@ -383,6 +383,14 @@ impl PdBody {
     /// `None` if j is outside i's family.
     #[inline]
     pub fn bond_between(&self, i: usize, j: usize) -> Option<bool> {
+        self.bond_of(i, j)
+            .map(|(oi, owner, _)| self.is_alive(oi, owner))
+    }
+
+    /// The bond of particles i and j as (offset, owner, far end), the owner being the particle
+    /// whose positive offset reaches the other; None if j is outside i's family.
+    #[inline]
+    fn bond_of(&self, i: usize, j: usize) -> Option<(usize, usize, usize)> {
         let ci = self.lattice.coords(i);
         let cj = self.lattice.coords(j);
         let r = self.stencil.reach as i64;
@@ -398,8 +406,8 @@ impl PdBody {
         let k = (d[0] + r) as usize + side * ((d[1] + r) as usize + side * (d[2] + r) as usize);
         match self.offset_table[k] {
             0 => None,
-            v if v > 0 => Some(self.is_alive(v as usize - 1, i)),
-            v => Some(self.is_alive((-v) as usize - 1, j)),
+            v if v > 0 => Some((v as usize - 1, i, j)),
+            v => Some(((-v) as usize - 1, j, i)),
         }
     }
 
@@ -623,6 +631,24 @@ impl PdBody {
                 e += 0.5 * c * self.bond_factor(oi, i, j) * s * s * half[oi].len * vol * vol;
             }
         });
+        e
+    }
+
+    /// Elastic energy (J) the bonds `broken_pairs[from..]` held at the current displacements,
+    /// ½ c_ij s² |ξ| V² each: called in the step they broke in, before the next drift, the
+    /// energy they took with them (the fracture energy of the discrete model). Summed in the
+    /// order of the list, which the thread count does not change.
+    pub fn broken_bond_energy(&self, from: usize) -> f64 {
+        let vol = self.lattice.volume();
+        let c = self.micro_modulus;
+        let mut e = 0.0;
+        for &(i, j) in &self.broken_pairs[from.min(self.broken_pairs.len())..] {
+            if let Some((oi, a, b)) = self.bond_of(i as usize, j as usize) {
+                let st = self.stretch(oi, a, b);
+                let w = 0.5 * c * self.bond_factor(oi, a, b) * st * st;
+                e += w * self.stencil.half[oi].len * vol * vol;
+            }
+        }
         e
     }
 

@@ -61,6 +61,35 @@ pub struct Simulation {
     /// ([`Simulation::step_deferring_kick`]): `ice.v` is the mid-step velocity until
     /// [`Simulation::finish_kick`] or the next step.
     kick_pending: bool,
+    /// Energy the bonds broken so far held when they broke (J), tallied each step
+    /// ([`PdBody::broken_bond_energy`]); NaN after a resume from a checkpoint of format 1,
+    /// which did not carry it.
+    pub fracture_j: f64,
+    /// Broken pairs already tallied in `fracture_j`.
+    fracture_seen: usize,
+}
+
+/// Where the work of the structure on the ice went (J), from the start of the run
+/// ([`Simulation::energy_budget`]).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct EnergyBudget {
+    /// Work of the contact force of the structure on the ice, Σ −F·v_structure Δt.
+    pub structure_work_j: f64,
+    /// Kinetic energy of the ice.
+    pub kinetic_j: f64,
+    /// Elastic energy held by the intact bonds.
+    pub bond_elastic_j: f64,
+    /// Elastic energy the bonds held when they broke: the fracture energy of the model.
+    /// None when not known (a run resumed from a checkpoint of format 1).
+    pub fracture_j: Option<f64>,
+    /// Potential energy of gravity and buoyancy relative to the start
+    /// ([`forces::water_potential_energy`]).
+    pub water_potential_j: f64,
+    /// The rest, W − K − U_bonds − E_fracture − U_water: dissipated by water drag, damping, hull
+    /// friction, the crushing cap and the hull's rebound limit, held by the contacts, and the
+    /// jumps of the water's law (fragments leaving the hydrostatic sheet). Close to 0 for the
+    /// paper's model with the particle hull (a test).
+    pub remainder_j: Option<f64>,
 }
 
 /// Accumulated wall time of the parts of a step (s).
@@ -297,6 +326,8 @@ impl Simulation {
             exposure,
             water_faces,
             kick_pending: false,
+            fracture_j: 0.0,
+            fracture_seen: 0,
         })
     }
 
@@ -416,6 +447,8 @@ impl Simulation {
         self.step += 1;
         let t1 = Instant::now();
         self.ice.compute_bond_forces();
+        self.fracture_j += self.ice.broken_bond_energy(self.fracture_seen);
+        self.fracture_seen = self.ice.broken_pairs.len();
         let t2 = Instant::now();
         let every = self.sheet_every();
         if let Some(w) = &mut self.water_faces {
@@ -453,6 +486,30 @@ impl Simulation {
             let t0 = Instant::now();
             integrator::kick(&mut self.ice, &self.bc, self.dt);
             self.timings.integrate_s += t0.elapsed().as_secs_f64();
+        }
+    }
+
+    /// The energy budget at the current state, given the structure's work so far (the run
+    /// loop sums it). Reads the velocities: call it with no half kick pending. Its bond sum
+    /// costs about one serial pass over the bonds.
+    pub fn energy_budget(&self, structure_work_j: f64) -> EnergyBudget {
+        let kinetic_j = self.ice.kinetic_energy();
+        let bond_elastic_j = self.ice.elastic_energy();
+        let water_potential_j = forces::water_potential_energy(
+            &self.ice,
+            &self.xref[2],
+            &self.scenario.water,
+            self.water_faces.as_ref(),
+        );
+        let fracture_j = self.fracture_j.is_finite().then_some(self.fracture_j);
+        EnergyBudget {
+            structure_work_j,
+            kinetic_j,
+            bond_elastic_j,
+            fracture_j,
+            water_potential_j,
+            remainder_j: fracture_j
+                .map(|f| structure_work_j - kinetic_j - bond_elastic_j - f - water_potential_j),
         }
     }
 

@@ -167,7 +167,9 @@ pub(super) fn write_checkpoint(
         }
         sim.ice.write_state(e)?;
         sim.ice_contact.write_state(e)?;
-        st.write(e)
+        st.write(e)?;
+        // Format 2.
+        e.f64(sim.fracture_j)
     })?;
     Ok(n)
 }
@@ -260,8 +262,15 @@ pub(super) fn read_checkpoint(dir: &Path, sim: &mut Simulation) -> Result<LoopSt
             w.reset();
         }
         sim.ice_contact.read_state(d)?;
-        LoopState::read(d)
+        let st = LoopState::read(d)?;
+        sim.fracture_j = if header.version >= 2 {
+            d.f64()?
+        } else {
+            f64::NAN
+        };
+        Ok(st)
     })?;
+    sim.fracture_seen = sim.ice.broken_pairs.len();
     // Current positions are derived state: x + u, exactly as `step` computes them.
     for k in 0..3 {
         let (p, x, u) = (&mut sim.pos[k], &sim.xref[k], &sim.ice.u[k]);

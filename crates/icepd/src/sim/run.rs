@@ -58,6 +58,8 @@ pub struct RunSummary {
     pub contact_rebuilds: u64,
     /// Wall time per part of the step (s).
     pub timings: StepTimings,
+    /// Where the structure's work on the ice went, at the end of the run (J).
+    pub energy: EnergyBudget,
 }
 
 /// Progress report to the caller.
@@ -86,6 +88,8 @@ pub struct RunProgress {
     pub ice_contact_rebuilds: u64,
     /// Ice particles evaluated against the structure's surface at the last step.
     pub structure_candidates: usize,
+    /// Where the structure's work has gone so far.
+    pub energy: EnergyBudget,
 }
 
 /// Name of the checkpoint file in a run directory.
@@ -488,6 +492,7 @@ pub fn run_with(
                     ice_contact_candidates: sim.ice_contact.candidates(),
                     ice_contact_rebuilds: sim.ice_contact.rebuilds,
                     structure_candidates: sim.structure_contact.evaluated,
+                    energy: sim.energy_budget(st.work_in),
                 });
                 last_report = (Instant::now(), sim.step);
             }
@@ -592,6 +597,7 @@ fn finish_summary(
         speed_m_per_s: sim.structure.velocity.x,
         contact_rebuilds: sim.ice_contact.rebuilds,
         timings: sim.timings,
+        energy: sim.energy_budget(st.work_in),
     }
 }
 

@@ -1,0 +1,110 @@
+//! The energy budget of a run (`Simulation::energy_budget`): the energy the broken bonds took
+//! with them, and the balance W = K + U_bonds + E_fracture + U_water (+ the rest) where every
+//! force is conservative.
+
+use glam::DVec3;
+use icepd::bonds::{PdBody, Real, SurfaceCorrection};
+use icepd::lattice::{Lattice, PartialVolume};
+use icepd::material::Pmb;
+use icepd::scenario::Scenario;
+use icepd::sim::Simulation;
+
+/// A uniaxial stretch ε = 1.5 s0 along x breaks the bonds whose direction has n_x² > 1/1.5
+/// (their stretch ≈ ε n_x²) and keeps the others: the energy before is that of the bonds kept
+/// plus the tally of those broken, to rounding.
+#[test]
+fn broken_bonds_take_exactly_their_elastic_energy() {
+    let dx = 0.01;
+    let s0 = 1e-3;
+    let l = Lattice::new([10, 8, 6], dx, [0.0; 3]);
+    let pmb = Pmb {
+        youngs_modulus: 1.8e9,
+        density: 920.0,
+        s0_tension: s0,
+        s0_compression: 3e-3,
+        horizon: 3.015 * dx,
+    };
+    for correction in [SurfaceCorrection::Off, SurfaceCorrection::EnergyBending] {
+        let mut body = PdBody::new(l.clone(), pmb.clone(), PartialVolume::Linear, correction);
+        for i in 0..body.len() {
+            let x = l.position(i)[0];
+            body.u[0][i] = (1.5 * s0 * x) as Real;
+        }
+        let before = body.elastic_energy();
+        body.compute_bond_forces();
+        let broken = body.bonds_broken();
+        let kept = body.elastic_energy();
+        let tally = body.broken_bond_energy(0);
+        assert!(
+            broken > 1000 && kept > 0.0,
+            "{correction:?}: {broken} broken, {kept} J kept"
+        );
+        assert!(
+            ((kept + tally) / before - 1.0).abs() < 1e-5,
+            "{correction:?}: {before} J before, {kept} J kept + {tally} J broken"
+        );
+        // Nothing new: nothing more.
+        assert_eq!(body.broken_bond_energy(body.broken_pairs.len()), 0.0);
+    }
+}
+
+/// A vertical cylinder pushed through a sheet at 2 m/s with every force conservative: Eq. 9's
+/// buoyancy, no drag, damping, friction or crushing cap, the exact-surface wall without its
+/// rebound limit. What the structure put in is found again, to the integration error: the
+/// rest is a few per cent of the work and halves with the time step.
+#[test]
+fn the_budget_closes_when_every_force_is_conservative() {
+    let toml = r#"
+title = "energy budget"
+[ice]
+length_m = 5.0
+width_m = 5.0
+thickness_m = 0.6
+layers = 3
+[structure]
+speed_m_per_s = 2.0
+start_gap_m = 0.0
+[structure.shape]
+kind = "vertical_cylinder"
+radius_m = 0.8
+height_m = 4.0
+[contact]
+exit_speed_m_s = 1000.0
+[run]
+duration_s = 0.5
+snapshot_interval_s = 0.0
+vtk = false
+images = false
+"#;
+    let mut rest = Vec::new();
+    for safety in [0.8, 0.4] {
+        let s = Scenario::from_toml(&format!("{toml}safety = {safety}\n")).unwrap();
+        let mut sim = Simulation::new(&s).unwrap();
+        let v: DVec3 = sim.structure.velocity;
+        let steps = (0.5 / sim.dt) as usize;
+        let mut work = 0.0;
+        for _ in 0..steps {
+            let f = sim.step();
+            work -= (f[0] * v.x + f[1] * v.y + f[2] * v.z) * sim.dt;
+        }
+        let b = sim.energy_budget(work);
+        let frac = b.fracture_j.unwrap();
+        let r = b.remainder_j.unwrap() / b.structure_work_j;
+        assert!(
+            sim.ice.bonds_broken() > 10_000 && frac > 0.2 * work,
+            "safety {safety}: {} broken, fracture {frac} J of {work} J",
+            sim.ice.bonds_broken()
+        );
+        assert!(
+            b.kinetic_j > 0.1 * work && b.water_potential_j > 0.05 * work,
+            "safety {safety}: {b:?}"
+        );
+        eprintln!("safety {safety}: {b:?}, rest {r:.4} of the work");
+        rest.push(r);
+    }
+    assert!(rest[0].abs() < 0.08, "rest {:.3} of the work", rest[0]);
+    assert!(
+        rest[1].abs() < 0.6 * rest[0].abs() + 0.005,
+        "rest {rest:?}: no first order"
+    );
+}
