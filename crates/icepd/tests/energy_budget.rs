@@ -108,3 +108,59 @@ images = false
         "rest {rest:?}: no first order"
     );
 }
+
+/// −dU/dz of `forces::water_potential_energy` is the vertical force `add_gravity_buoyancy`
+/// applies (force density × V), for Eq. 9 and for both laws of the hydrostatic sheet (its wet
+/// bottom layer and its dry interior), at heights above, across and below the waterline.
+#[test]
+fn water_potential_is_the_integral_of_the_water_force() {
+    use icepd::forces::{self, Water, WaterFaces};
+    let dx = 0.125;
+    let l = Lattice::new([6, 5, 4], dx, [0.0, 0.0, -0.45]);
+    let pmb = Pmb {
+        youngs_modulus: 1.8e9,
+        density: 920.0,
+        s0_tension: 1.0,
+        s0_compression: 1.0,
+        horizon: 3.015 * dx,
+    };
+    let mut body = PdBody::new(l.clone(), pmb, PartialVolume::Off, SurfaceCorrection::Off);
+    let z_ref: Vec<Real> = (0..body.len()).map(|i| l.position(i)[2] as Real).collect();
+    let water = Water::default();
+    let vol = l.volume();
+    let hydro = WaterFaces::new(&body, Vec::new());
+    let layer = 6 * 5;
+    let mut checked = 0;
+    for faces in [None, Some(&hydro)] {
+        // A particle of the bottom layer (wet face) and one of the top layer (dry inside).
+        for i in [7, 3 * layer + 8] {
+            for dz in [0.31, 0.12, 0.033, -0.021, -0.17, -0.6] {
+                let h = 1e-3;
+                let mut at = |d: f64| {
+                    body.u[2][i] = d as Real;
+                    forces::water_potential_energy(&body, &z_ref, &water, faces)
+                };
+                let du = (at(dz + h) - at(dz - h)) / (2.0 * h);
+                body.u[2][i] = dz as Real;
+                for k in 0..3 {
+                    body.force[k].iter_mut().for_each(|f| *f = 0.0);
+                }
+                forces::add_gravity_buoyancy(&mut body, &z_ref, &water, faces);
+                let f = body.force[2][i] as f64 * vol;
+                assert!(
+                    (du + f).abs() <= 2e-3 * f.abs().max(1.0),
+                    "{} particle {i}, u_z = {dz}: −dU/dz = {} N, force {f} N",
+                    if faces.is_some() {
+                        "hydrostatic"
+                    } else {
+                        "Eq. 9"
+                    },
+                    -du
+                );
+                body.u[2][i] = 0.0;
+                checked += 1;
+            }
+        }
+    }
+    assert_eq!(checked, 24);
+}

@@ -87,8 +87,10 @@ pub struct EnergyBudget {
     pub water_potential_j: f64,
     /// The rest, W − K − U_bonds − E_fracture − U_water: dissipated by water drag, damping, hull
     /// friction, the crushing cap and the hull's rebound limit, held by the contacts, and the
-    /// jumps of the water's law (fragments leaving the hydrostatic sheet). Close to 0 for the
-    /// paper's model with the particle hull (a test).
+    /// jumps of the water's law (fragments leaving the hydrostatic sheet), and the integration
+    /// error. A few per cent of W when every force is conservative (Eq. 9, the exact-surface
+    /// hull without its rebound limit, no drag, friction or cap; `tests/energy_budget.rs`);
+    /// negative where a force makes energy (the surface-particle hull).
     pub remainder_j: Option<f64>,
 }
 
@@ -493,6 +495,10 @@ impl Simulation {
     /// loop sums it). Reads the velocities: call it with no half kick pending. Its bond sum
     /// costs about one serial pass over the bonds.
     pub fn energy_budget(&self, structure_work_j: f64) -> EnergyBudget {
+        assert!(
+            !self.kick_pending,
+            "energy_budget with a half kick pending: call finish_kick first"
+        );
         let kinetic_j = self.ice.kinetic_energy();
         let bond_elastic_j = self.ice.elastic_energy();
         let water_potential_j = forces::water_potential_energy(
