@@ -232,6 +232,16 @@ fn ship_formulas_apply_to_bows_only_with_the_bow_length() {
     // A cylinder is not a ship.
     let cyl = Scenario::from_toml(&cylinder_scenario(2.0, 1.0, 0.05)).unwrap();
     assert!(!icepd::sim::is_ship(&cyl));
+    // Without gravity Lindqvist's formula does not apply (its speed term divides by √(g h)):
+    // no value rather than a non-finite one.
+    let sim = Simulation::new(&s).unwrap();
+    let r = sim.lindqvist_resistance().expect("the demo's ship");
+    assert!(r.is_finite() && r > 0.0);
+    let weightless = Scenario::from_toml(&demo.replace("gravity = 9.81", "gravity = 0.0")).unwrap();
+    assert_eq!(
+        Simulation::new(&weightless).unwrap().lindqvist_resistance(),
+        None
+    );
 }
 
 #[test]
