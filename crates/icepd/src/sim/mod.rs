@@ -61,12 +61,10 @@ pub struct Simulation {
     /// ([`Simulation::step_deferring_kick`]): `ice.v` is the mid-step velocity until
     /// [`Simulation::finish_kick`] or the next step.
     kick_pending: bool,
-    /// Energy the bonds broken so far held when they broke (J), tallied each step
+    /// Energy the bonds the kernel broke so far held when they broke (J), tallied each step
     /// ([`PdBody::broken_bond_energy`]); NaN after a resume from a checkpoint of format 1,
     /// which did not carry it.
     pub fracture_j: f64,
-    /// Broken pairs already tallied in `fracture_j`.
-    fracture_seen: usize,
 }
 
 /// Where the work of the structure on the ice went (J), from the start of the run
@@ -329,7 +327,6 @@ impl Simulation {
             water_faces,
             kick_pending: false,
             fracture_j: 0.0,
-            fracture_seen: 0,
         })
     }
 
@@ -448,9 +445,9 @@ impl Simulation {
         self.time += dt;
         self.step += 1;
         let t1 = Instant::now();
+        let broken_before = self.ice.broken_pairs.len();
         self.ice.compute_bond_forces();
-        self.fracture_j += self.ice.broken_bond_energy(self.fracture_seen);
-        self.fracture_seen = self.ice.broken_pairs.len();
+        self.fracture_j += self.ice.broken_bond_energy(broken_before);
         let t2 = Instant::now();
         let every = self.sheet_every();
         if let Some(w) = &mut self.water_faces {

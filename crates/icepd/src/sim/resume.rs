@@ -270,7 +270,6 @@ pub(super) fn read_checkpoint(dir: &Path, sim: &mut Simulation) -> Result<LoopSt
         };
         Ok(st)
     })?;
-    sim.fracture_seen = sim.ice.broken_pairs.len();
     // Current positions are derived state: x + u, exactly as `step` computes them.
     for k in 0..3 {
         let (p, x, u) = (&mut sim.pos[k], &sim.xref[k], &sim.ice.u[k]);
