@@ -104,10 +104,17 @@ pub fn run(a: &PeriodArgs) -> Result<()> {
                 "period_s": if period.is_finite() { Some(period) } else { None },
             })
         );
-    } else {
+    } else if period.is_finite() {
         println!(
             "{}: dominant period {period:.3} s over [{t0:.3}, {t1:.3}] s ({} samples every {dt:.3e} s)",
             a.column,
+            window.len()
+        );
+    } else {
+        println!(
+            "{}: no dominant period shorter than half the window ({:.3} s) over [{t0:.3}, {t1:.3}] s ({} samples every {dt:.3e} s)",
+            a.column,
+            0.5 * window.len() as f64 * dt,
             window.len()
         );
     }

@@ -511,7 +511,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
         }
     };
     println!(
-        "mean resistance {:.0} N{}, max {:.0} N, mean vertical {:.0} N, mean |F| {:.0} N, load period {:.2} s; {} steps of {:.3e} s in {:.1} s ({:.2} ms/step), peak memory {:.0} MB",
+        "mean resistance {:.0} N{}, max {:.0} N, mean vertical {:.0} N, mean |F| {:.0} N, {}; {} steps of {:.3e} s in {:.1} s ({:.2} ms/step), peak memory {:.0} MB",
         summary.mean_resistance_n,
         match (summary.lindqvist_resistance_n, summary.riska_resistance_n) {
             (Some(l), Some(r)) => format!(" (Lindqvist {l:.0} N, Riska {r:.0} N)"),
@@ -520,7 +520,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
         summary.max_resistance_n,
         summary.mean_vertical_n,
         summary.mean_load_magnitude_n,
-        summary.load_period_s,
+        period_text(summary.load_period_s),
         summary.steps,
         summary.dt_s,
         summary.wall_s,
@@ -545,4 +545,13 @@ pub fn fresh_dir(base: &Path, name: &str) -> PathBuf {
         .map(|k| base.join(format!("{name}-{k}")))
         .find(|d| !d.exists())
         .expect("some folder name is free")
+}
+
+/// The summary's load period in words: a number, or why there is none.
+fn period_text(period_s: f64) -> String {
+    if period_s.is_finite() {
+        format!("load period {period_s:.2} s")
+    } else {
+        "load period not resolved (none shorter than half the window dominates)".into()
+    }
 }

@@ -90,7 +90,10 @@ pub fn load_magnitude(
 /// Dominant period (s) of a uniformly sampled signal: the peak of its periodogram after the
 /// least-squares line is removed, searched over periods from 4 samples up to half the record
 /// length on a frequency grid 8 times finer than the record's own (k/T). NaN if the record is
-/// too short or flat.
+/// too short or flat, and NaN ("not resolved") if the peak is the longest period searched: then
+/// the periodogram still rises towards longer periods, and a record holding fewer than two
+/// cycles cannot tell a period from a slow drift. Before, that case returned half the record
+/// length, which read as a measured period (all the 20 s Case III runs gave 9.77 s).
 ///
 /// Why the line and the fine grid: a ship's load history rises while the bow's breadth
 /// engages, and that trend alone puts the periodogram's peak at the longest period searched;
@@ -124,9 +127,10 @@ pub fn dominant_period(ys: &[f64], sample_dt: f64) -> f64 {
     }
     const FINE: usize = 8;
     let total = nf * sample_dt;
-    let mut best = (0.0, f64::NAN);
+    let first = 2 * FINE;
+    let mut best = (0.0, f64::NAN, first);
     // q cycles per record, q = 2, 2 + 1/8, …, n/4.
-    for step in (2 * FINE)..=(n / 4 * FINE) {
+    for step in first..=(n / 4 * FINE) {
         let q = step as f64 / FINE as f64;
         let w = 2.0 * std::f64::consts::PI * q / nf;
         // e^{iwm} by rotation (no trigonometry per sample), renormalised now and then.
@@ -147,8 +151,11 @@ pub fn dominant_period(ys: &[f64], sample_dt: f64) -> f64 {
         }
         let p = re * re + im * im;
         if p > best.0 {
-            best = (p, total / q);
+            best = (p, total / q, step);
         }
+    }
+    if best.2 == first {
+        return f64::NAN;
     }
     best.1
 }
@@ -195,6 +202,24 @@ mod tests {
             .collect();
         let p = dominant_period(&ys, dt);
         assert!((p - 7.3).abs() < 0.25, "period {p}");
+    }
+
+    /// A 15 s oscillation in a 19.5 s record (1.3 cycles): the periodogram peaks at the
+    /// longest period searched, T/2, which is not a period of the signal.
+    #[test]
+    fn no_period_longer_than_half_the_record() {
+        let dt = 0.005;
+        let ys: Vec<f64> = (0..3900)
+            .map(|i| 5e3 * (2.0 * std::f64::consts::PI * i as f64 * dt / 15.0).sin())
+            .collect();
+        let p = dominant_period(&ys, dt);
+        assert!(p.is_nan(), "period {p}");
+        // The same oscillation over 60 s (4 cycles) is resolved.
+        let ys: Vec<f64> = (0..12000)
+            .map(|i| 5e3 * (2.0 * std::f64::consts::PI * i as f64 * dt / 15.0).sin())
+            .collect();
+        let p = dominant_period(&ys, dt);
+        assert!((p - 15.0).abs() < 0.5, "period {p}");
     }
 
     #[test]

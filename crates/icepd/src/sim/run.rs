@@ -14,7 +14,8 @@ pub struct RunSummary {
     pub mean_lateral_n: f64,
     pub mean_vertical_n: f64,
     pub max_vertical_n: f64,
-    /// Dominant period of the longitudinal load over the window (s).
+    /// Dominant period of the longitudinal load over the window (s); null (NaN) when none
+    /// shorter than half the window dominates (`analysis::dominant_period`).
     pub load_period_s: f64,
     /// Lindqvist's resistance for the `[ship]`, the ice and the speed (N); null unless the
     /// structure is a ship bow.
