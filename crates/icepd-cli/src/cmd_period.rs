@@ -4,7 +4,7 @@
 
 use crate::input_error;
 use anyhow::{Context, Result};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Dominant period of one column of a load history (`ice_load.csv`).
 #[derive(clap::Args, Debug, Clone)]
@@ -27,68 +27,7 @@ pub struct PeriodArgs {
 }
 
 pub fn run(a: &PeriodArgs) -> Result<()> {
-    let text = std::fs::read_to_string(&a.file)
-        .with_context(|| format!("reading {}", a.file.display()))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines
-        .next()
-        .ok_or_else(|| input_error(format!("{}: empty file", a.file.display())))?
-        .split(',')
-        .collect();
-    let col = |name: &str| {
-        header.iter().position(|h| *h == name).ok_or_else(|| {
-            input_error(format!(
-                "--column {name}: no such column in {}; columns: {}",
-                a.file.display(),
-                header.join(", ")
-            ))
-        })
-    };
-    let (it, iy) = (col("t_s")?, col(&a.column)?);
-    let mut ts = Vec::new();
-    let mut ys = Vec::new();
-    for (k, line) in lines.enumerate() {
-        let f: Vec<&str> = line.split(',').collect();
-        let num = |i: usize| -> Result<f64> {
-            f.get(i).and_then(|v| v.parse::<f64>().ok()).ok_or_else(|| {
-                input_error(format!(
-                    "{} line {}: no number in column {}",
-                    a.file.display(),
-                    k + 2,
-                    header[i]
-                ))
-            })
-        };
-        ts.push(num(it)?);
-        ys.push(num(iy)?);
-    }
-    let from = a
-        .from_s
-        .or_else(|| {
-            ts.iter()
-                .zip(&ys)
-                .find(|(_, y)| **y != 0.0)
-                .map(|(t, _)| *t)
-        })
-        .unwrap_or(f64::NEG_INFINITY);
-    let to = a.to_s.unwrap_or(f64::INFINITY);
-    if to <= from {
-        return Err(input_error(format!(
-            "--to-s {to} must be later than the window's start {from}"
-        )));
-    }
-    let window: Vec<(f64, f64)> = ts
-        .iter()
-        .zip(&ys)
-        .filter(|(t, _)| **t >= from && **t <= to)
-        .map(|(t, y)| (*t, *y))
-        .collect();
-    if window.len() < 16 {
-        return Err(input_error(format!(
-            "{} samples in the window [{from}, {to}] s; at least 16 are needed",
-            window.len()
-        )));
-    }
+    let window = read_window(&a.file, &a.column, a.from_s, a.to_s)?;
     let dt = (window[window.len() - 1].0 - window[0].0) / (window.len() - 1) as f64;
     let values: Vec<f64> = window.iter().map(|w| w.1).collect();
     let period = icepd::analysis::dominant_period(&values, dt);
@@ -119,4 +58,76 @@ pub fn run(a: &PeriodArgs) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// The samples `(t_s, value)` of `column` in a load history with `t_s` in [from, to]; `from`
+/// defaults to the first non-zero value (first contact), `to` to the last sample. At least 16.
+pub(crate) fn read_window(
+    file: &Path,
+    column: &str,
+    from_s: Option<f64>,
+    to_s: Option<f64>,
+) -> Result<Vec<(f64, f64)>> {
+    let text =
+        std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines
+        .next()
+        .ok_or_else(|| input_error(format!("{}: empty file", file.display())))?
+        .split(',')
+        .collect();
+    let col = |name: &str| {
+        header.iter().position(|h| *h == name).ok_or_else(|| {
+            input_error(format!(
+                "--column {name}: no such column in {}; columns: {}",
+                file.display(),
+                header.join(", ")
+            ))
+        })
+    };
+    let (it, iy) = (col("t_s")?, col(column)?);
+    let mut ts = Vec::new();
+    let mut ys = Vec::new();
+    for (k, line) in lines.enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        let num = |i: usize| -> Result<f64> {
+            f.get(i).and_then(|v| v.parse::<f64>().ok()).ok_or_else(|| {
+                input_error(format!(
+                    "{} line {}: no number in column {}",
+                    file.display(),
+                    k + 2,
+                    header[i]
+                ))
+            })
+        };
+        ts.push(num(it)?);
+        ys.push(num(iy)?);
+    }
+    let from = from_s
+        .or_else(|| {
+            ts.iter()
+                .zip(&ys)
+                .find(|(_, y)| **y != 0.0)
+                .map(|(t, _)| *t)
+        })
+        .unwrap_or(f64::NEG_INFINITY);
+    let to = to_s.unwrap_or(f64::INFINITY);
+    if to <= from {
+        return Err(input_error(format!(
+            "--to-s {to} must be later than the window's start {from}"
+        )));
+    }
+    let window: Vec<(f64, f64)> = ts
+        .iter()
+        .zip(&ys)
+        .filter(|(t, _)| **t >= from && **t <= to)
+        .map(|(t, y)| (*t, *y))
+        .collect();
+    if window.len() < 16 {
+        return Err(input_error(format!(
+            "{} samples in the window [{from}, {to}] s; at least 16 are needed",
+            window.len()
+        )));
+    }
+    Ok(window)
 }

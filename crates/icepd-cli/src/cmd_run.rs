@@ -527,6 +527,21 @@ pub fn run(a: &RunArgs) -> Result<()> {
         summary.ms_per_step,
         peak_rss_bytes() as f64 / 1e6
     );
+    let peaks = &summary.resistance_peaks;
+    println!(
+        "resistance peaks above the mean ({:.0} N, separation {}): {}{}{}",
+        peaks.threshold_n,
+        peaks.separation,
+        peaks.count,
+        match peaks.largest.first() {
+            Some(p) => format!(", largest {:.0} N at {:.2} s", p.value_n, p.t_s),
+            None => String::new(),
+        },
+        match peaks.mean_interval_s {
+            Some(dt) => format!(", mean interval {dt:.2} s"),
+            None => String::new(),
+        }
+    );
     println!(
         "results in {}/ (summary.json, run.json, ice_load.csv, plots/, images/, vtk/ice.pvd)",
         out.display()

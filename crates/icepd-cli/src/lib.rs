@@ -11,6 +11,7 @@ pub mod cmd_bench;
 pub mod cmd_croasdale;
 pub mod cmd_iso19906;
 pub mod cmd_lindqvist;
+pub mod cmd_peaks;
 pub mod cmd_period;
 pub mod cmd_plot;
 pub mod cmd_riska;
@@ -60,6 +61,9 @@ pub enum Command {
     Verify(cmd_verify::VerifyArgs),
     /// Dominant period of a load history (`DIR/ice_load.csv`), as the run summary computes it.
     Period(cmd_period::PeriodArgs),
+    /// Load peaks of a load history (`DIR/ice_load.csv`), separated as full-scale ice-load
+    /// records are (the load falls below half the smaller between two peaks).
+    Peaks(cmd_peaks::PeaksArgs),
     /// Redraw a run's load-history plot (`DIR/plots/ice_load.png`) from its `ice_load.csv`.
     Plot(cmd_plot::PlotArgs),
 }
@@ -309,6 +313,7 @@ fn run_in_pool(cli: Cli) -> Result<()> {
         Command::Sweep(a) => cmd_sweep::run(&a),
         Command::Verify(a) => cmd_verify::run(&a),
         Command::Period(a) => cmd_period::run(&a),
+        Command::Peaks(a) => cmd_peaks::run(&a),
         Command::Plot(a) => cmd_plot::run(&a),
     };
     tracing::info!(

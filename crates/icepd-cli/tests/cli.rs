@@ -776,6 +776,52 @@ fn period_reads_a_load_history_and_names_a_missing_column() {
 }
 
 #[test]
+fn peaks_lists_the_impacts_of_a_load_history_and_checks_the_separation() {
+    let d = scratch("peaks");
+    // 10 s every 0.01 s: a 2 kN background with a 50 kN half-sine impact of 0.4 s every 2 s,
+    // the first at 1 s; the row at 0.5 s is the first non-zero one (first contact).
+    let mut csv = String::from("t_s,fx_n,resistance_n\n");
+    for i in 0..1000 {
+        let t = 0.01 * i as f64;
+        let phase = (t - 1.0).rem_euclid(2.0);
+        let impact = if t >= 1.0 && phase < 0.4 {
+            5e4 * (std::f64::consts::PI * phase / 0.4).sin()
+        } else {
+            0.0
+        };
+        let r = if t >= 0.5 { 2e3 + impact } else { 0.0 };
+        csv.push_str(&format!("{t},{},{r}\n", -r));
+    }
+    std::fs::write(d.join("ice_load.csv"), csv).unwrap();
+    let (code, out, err) = icepd(&["peaks", "ice_load.csv", "--json"], &d);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).expect("JSON");
+    assert_eq!(v["count"].as_u64(), Some(5), "{v}");
+    let interval = v["mean_interval_s"].as_f64().unwrap();
+    assert!((interval - 2.0).abs() < 0.02, "{v}");
+    let first = &v["peaks"][0];
+    assert!((first["t_s"].as_f64().unwrap() - 1.2).abs() < 0.011, "{v}");
+    assert!(
+        (first["value_n"].as_f64().unwrap() - 5.2e4).abs() < 10.0,
+        "{v}"
+    );
+    // Above a threshold higher than every impact there are none.
+    let (code, out, _) = icepd(
+        &["peaks", "ice_load.csv", "--threshold-n", "6e4", "--json"],
+        &d,
+    );
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(out.trim()).expect("JSON");
+    assert_eq!(v["count"].as_u64(), Some(0), "{v}");
+    let (code, _, err) = icepd(&["peaks", "ice_load.csv", "--separation", "1.5"], &d);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("--separation 1.5") && err.contains("(0, 1]"),
+        "{err}"
+    );
+}
+
+#[test]
 fn plot_redraws_a_load_history_and_names_a_missing_file() {
     let d = scratch("plot");
     let mut csv = String::from("t_s,fx_n,fy_n,fz_n,resistance_n\n");

@@ -1,5 +1,5 @@
-//! Analysis of results: fragments (connected components of intact bonds), load statistics and
-//! the dominant period of a load history.
+//! Analysis of results: fragments (connected components of intact bonds), load statistics,
+//! the dominant period of a load history and its load peaks.
 
 use crate::bonds::PdBody;
 
@@ -160,6 +160,110 @@ pub fn dominant_period(ys: &[f64], sample_dt: f64) -> f64 {
     best.1
 }
 
+/// One load peak of a history: its time (s) and value (N).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct LoadPeak {
+    pub t_s: f64,
+    pub value_n: f64,
+}
+
+/// The load peaks of a history, separated as full-scale ship ice-load records are (the
+/// "Rayleigh separation" of Suominen, Kujala and co-workers): two successive maxima are two
+/// peaks only if the load between them drops below `separation` times the smaller of them;
+/// otherwise they are one peak, the larger. Maxima at or below `threshold` are not peaks.
+/// Returned in time order. A record that ends while the load is still above `separation`
+/// times its last peak counts that peak too (the end is taken as its fall).
+///
+/// Why not every local maximum: a history sampled every few milliseconds has a maximum at
+/// every fragment's contact; what a hull feels as one impact is a rise and a fall of the load.
+pub fn load_peaks(ts: &[f64], ys: &[f64], threshold: f64, separation: f64) -> Vec<LoadPeak> {
+    let mut peaks: Vec<LoadPeak> = Vec::new();
+    // The current peak and the lowest load since it.
+    let mut current: Option<(LoadPeak, f64)> = None;
+    let n = ts.len().min(ys.len());
+    for i in 0..n {
+        let y = ys[i];
+        if let Some((_, low)) = &mut current {
+            *low = low.min(y);
+        }
+        let is_max = (i == 0 || ys[i - 1] < y) && (i + 1 == n || ys[i + 1] <= y);
+        if !is_max || y <= threshold {
+            continue;
+        }
+        let candidate = LoadPeak {
+            t_s: ts[i],
+            value_n: y,
+        };
+        current = match current {
+            None => Some((candidate, f64::INFINITY)),
+            Some((p, low)) if low < separation * p.value_n.min(y) => {
+                peaks.push(p);
+                Some((candidate, f64::INFINITY))
+            }
+            // One event: keep the larger maximum; the dip after a replaced one is forgotten
+            // (what lies before the new maximum no longer separates it from the next).
+            Some((p, low)) => Some(if y > p.value_n {
+                (candidate, f64::INFINITY)
+            } else {
+                (p, low)
+            }),
+        };
+    }
+    if let Some((p, _)) = current {
+        peaks.push(p);
+    }
+    peaks
+}
+
+/// What a run's summary says of its load peaks ([`load_peaks`] over the summary's window).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct PeakSummary {
+    /// Peaks count only above this load (N): the window's mean.
+    pub threshold_n: f64,
+    /// The Rayleigh separation ratio.
+    pub separation: f64,
+    pub count: usize,
+    /// Mean time between successive peaks (s); null with fewer than two.
+    pub mean_interval_s: Option<f64>,
+    /// The largest peaks, largest first (at most 5).
+    pub largest: Vec<LoadPeak>,
+}
+
+/// Separation ratio of [`PeakSummary`]: the load must fall below half the smaller peak.
+pub const RAYLEIGH_SEPARATION: f64 = 0.5;
+
+/// [`PeakSummary`] of the samples of `ys` in the window [t0, t1], above their mean.
+pub fn peak_summary(ts: &[f64], ys: &[f64], t0: f64, t1: f64) -> PeakSummary {
+    let (wt, wy): (Vec<f64>, Vec<f64>) = ts
+        .iter()
+        .zip(ys)
+        .filter(|(t, _)| **t >= t0 && **t <= t1)
+        .map(|(t, y)| (*t, *y))
+        .unzip();
+    let threshold = if wy.is_empty() {
+        0.0
+    } else {
+        wy.iter().sum::<f64>() / wy.len() as f64
+    };
+    let peaks = load_peaks(&wt, &wy, threshold, RAYLEIGH_SEPARATION);
+    let mean_interval_s = (peaks.len() >= 2)
+        .then(|| (peaks[peaks.len() - 1].t_s - peaks[0].t_s) / (peaks.len() - 1) as f64);
+    let mut largest = peaks.clone();
+    largest.sort_by(|a, b| {
+        b.value_n
+            .total_cmp(&a.value_n)
+            .then(a.t_s.total_cmp(&b.t_s))
+    });
+    largest.truncate(5);
+    PeakSummary {
+        threshold_n: threshold,
+        separation: RAYLEIGH_SEPARATION,
+        count: peaks.len(),
+        mean_interval_s,
+        largest,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -175,6 +279,76 @@ mod tests {
         assert_eq!(m.max_n, 12.0);
         let m = load_magnitude(&ts, [&fx, &fy, &fz], [0.5, 2.0], None);
         assert_eq!((m.mean_n, m.mean_engaged_n), (9.5, None));
+    }
+
+    fn times(n: usize) -> Vec<f64> {
+        (0..n).map(|i| i as f64).collect()
+    }
+
+    #[test]
+    fn peaks_are_separated_by_a_fall_below_half_the_smaller() {
+        // 10, dip to 4, 6: the dip is not below half of 6, so one peak (10).
+        let ys = [0.0, 10.0, 4.0, 6.0, 0.0];
+        let p = load_peaks(&times(5), &ys, 0.0, 0.5);
+        assert_eq!(
+            p,
+            vec![LoadPeak {
+                t_s: 1.0,
+                value_n: 10.0
+            }]
+        );
+        // 10, dip to 2, 6: two peaks.
+        let ys = [0.0, 10.0, 2.0, 6.0, 0.0];
+        let p = load_peaks(&times(5), &ys, 0.0, 0.5);
+        assert_eq!(p.len(), 2);
+        assert_eq!((p[0].value_n, p[1].value_n), (10.0, 6.0));
+        // 6, shallow dip, 10 (the larger second replaces the first), deep dip, 8.
+        let ys = [0.0, 6.0, 5.0, 10.0, 1.0, 8.0, 0.0];
+        let p = load_peaks(&times(7), &ys, 0.0, 0.5);
+        assert_eq!(p.iter().map(|q| q.t_s).collect::<Vec<_>>(), vec![3.0, 5.0]);
+    }
+
+    #[test]
+    fn peaks_at_or_below_the_threshold_are_ignored() {
+        let ys = [0.0, 3.0, 0.0, 9.0, 0.0, 2.0, 0.0];
+        let p = load_peaks(&times(7), &ys, 3.0, 0.5);
+        assert_eq!(
+            p,
+            vec![LoadPeak {
+                t_s: 3.0,
+                value_n: 9.0
+            }]
+        );
+    }
+
+    /// Impacts every 2.5 s (a raised cosine pulse of 0.5 s) on a low, noisy background: one
+    /// peak per impact, 2.5 s apart, whatever the jitter on the background.
+    #[test]
+    fn peaks_of_periodic_impacts_on_a_noisy_background() {
+        let dt = 0.005;
+        let n = 4000; // 20 s
+        let ts: Vec<f64> = (0..n).map(|i| i as f64 * dt).collect();
+        let ys: Vec<f64> = ts
+            .iter()
+            .enumerate()
+            .map(|(i, &t)| {
+                let phase = (t - 1.0).rem_euclid(2.5);
+                let pulse = if phase < 0.5 {
+                    0.5 * (1.0 - (2.0 * std::f64::consts::PI * phase / 0.5).cos())
+                } else {
+                    0.0
+                };
+                // Deterministic jitter of ±5% of the impact height.
+                let jitter = 0.05 * ((i * 7919 % 101) as f64 / 100.0 - 0.5);
+                100e3 * (pulse + 0.1 + jitter)
+            })
+            .collect();
+        let s = peak_summary(&ts, &ys, 0.0, 20.0);
+        assert_eq!(s.count, 8, "{s:?}");
+        let interval = s.mean_interval_s.unwrap();
+        assert!((interval - 2.5).abs() < 0.05, "interval {interval}");
+        assert!(s.largest[0].value_n > 100e3 && s.largest[0].value_n < 115e3);
+        assert_eq!(s.largest.len(), 5);
     }
 
     #[test]

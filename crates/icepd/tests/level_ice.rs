@@ -150,6 +150,19 @@ fn cylinder_pushed_through_a_sheet_breaks_it_and_meets_resistance() {
         (engaged - sum / n as f64).abs() <= 1e-9 * engaged.abs(),
         "{engaged}"
     );
+    // The resistance peaks: above the window's mean, within the window, no larger than the
+    // largest single-step load (each row is a mean over its interval).
+    let peaks = &summary.resistance_peaks;
+    assert!(peaks.count >= 1, "{peaks:?}");
+    assert_eq!(peaks.threshold_n, summary.mean_resistance_n);
+    for p in &peaks.largest {
+        assert!(p.value_n > peaks.threshold_n && p.value_n <= summary.max_resistance_n);
+        assert!(p.t_s >= summary.mean_window_s[0] && p.t_s <= summary.mean_window_s[1]);
+    }
+    assert!(peaks
+        .largest
+        .windows(2)
+        .all(|w| w[0].value_n >= w[1].value_n));
 }
 
 #[test]

@@ -17,6 +17,9 @@ pub struct RunSummary {
     /// Dominant period of the longitudinal load over the window (s); null (NaN) when none
     /// shorter than half the window dominates (`analysis::dominant_period`).
     pub load_period_s: f64,
+    /// Peaks of the longitudinal load over the window, above its mean, by the Rayleigh
+    /// separation (`analysis::peak_summary`).
+    pub resistance_peaks: analysis::PeakSummary,
     /// Lindqvist's resistance for the `[ship]`, the ice and the speed (N); null unless the
     /// structure is a ship bow.
     pub lindqvist_resistance_n: Option<f64>,
@@ -574,6 +577,7 @@ fn finish_summary(
         mean_vertical_n: analysis::window_mean(&st.ts, &st.fz, w0, w1),
         max_vertical_n: st.max_vert,
         load_period_s: analysis::dominant_period(&window, sample_dt),
+        resistance_peaks: analysis::peak_summary(&st.ts, &res_series, w0, w1),
         lindqvist_resistance_n: sim.lindqvist_resistance(),
         riska_resistance_n: is_ship(&sim.scenario).then(|| riska_resistance(&sim.scenario)),
         mean_window_s: [w0, w1],

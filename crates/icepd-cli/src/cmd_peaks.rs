@@ -1,0 +1,98 @@
+//! `icepd peaks`: the load peaks of a load history written by `icepd run` (`ice_load.csv`),
+//! separated as full-scale ship ice-load records are (`analysis::load_peaks`).
+
+use crate::cmd_period::read_window;
+use crate::input_error;
+use anyhow::Result;
+use icepd::analysis::{load_peaks, LoadPeak, RAYLEIGH_SEPARATION};
+use std::path::PathBuf;
+
+/// Load peaks of one column of a load history (`ice_load.csv`).
+#[derive(clap::Args, Debug, Clone)]
+pub struct PeaksArgs {
+    /// The history: a CSV with a `t_s` column, as `icepd run` writes `DIR/ice_load.csv`.
+    pub file: PathBuf,
+    /// The column to analyse.
+    #[arg(long, default_value = "resistance_n")]
+    pub column: String,
+    /// Start of the window (s); default: the first sample with a non-zero value of the column
+    /// (first contact).
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    pub from_s: Option<f64>,
+    /// End of the window (s); default: the last sample.
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    pub to_s: Option<f64>,
+    /// Only maxima above this load count as peaks (N); default: the window's mean, as the run
+    /// summary's `resistance_peaks`.
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
+    pub threshold_n: Option<f64>,
+    /// Two maxima are two peaks only if the load between them falls below this fraction of the
+    /// smaller (the Rayleigh separation), in (0, 1].
+    #[arg(long, default_value_t = RAYLEIGH_SEPARATION)]
+    pub separation: f64,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(a: &PeaksArgs) -> Result<()> {
+    if !(a.separation > 0.0 && a.separation <= 1.0) {
+        return Err(input_error(format!(
+            "--separation {}: must be in (0, 1] (the fraction of the smaller peak the load must fall below between two peaks)",
+            a.separation
+        )));
+    }
+    if let Some(th) = a.threshold_n {
+        if !th.is_finite() {
+            return Err(input_error(format!(
+                "--threshold-n {th}: must be a finite load in N"
+            )));
+        }
+    }
+    let window = read_window(&a.file, &a.column, a.from_s, a.to_s)?;
+    let (ts, ys): (Vec<f64>, Vec<f64>) = window.iter().copied().unzip();
+    let mean = ys.iter().sum::<f64>() / ys.len() as f64;
+    let threshold = a.threshold_n.unwrap_or(mean);
+    let peaks = load_peaks(&ts, &ys, threshold, a.separation);
+    let (t0, t1) = (ts[0], ts[ts.len() - 1]);
+    let interval = (peaks.len() >= 2)
+        .then(|| (peaks[peaks.len() - 1].t_s - peaks[0].t_s) / (peaks.len() - 1) as f64);
+    let largest = peaks
+        .iter()
+        .copied()
+        .max_by(|p, q| p.value_n.total_cmp(&q.value_n));
+    if a.json {
+        println!(
+            "{}",
+            serde_json::json!({
+                "column": a.column,
+                "window_s": [t0, t1],
+                "threshold_n": threshold,
+                "separation": a.separation,
+                "count": peaks.len(),
+                "mean_interval_s": interval,
+                "peaks": peaks,
+            })
+        );
+        return Ok(());
+    }
+    println!(
+        "{}: {} peaks above {threshold:.0} N over [{t0:.3}, {t1:.3}] s (separation {}: the load falls below {} × the smaller between two){}",
+        a.column,
+        peaks.len(),
+        a.separation,
+        a.separation,
+        match interval {
+            Some(dt) => format!(", mean interval {dt:.3} s"),
+            None => String::new(),
+        }
+    );
+    if let Some(LoadPeak { t_s, value_n }) = largest {
+        println!("largest {value_n:.0} N at {t_s:.3} s");
+    }
+    println!("t_s,value_n");
+    for p in &peaks {
+        println!("{:.6},{:.1}", p.t_s, p.value_n);
+    }
+    Ok(())
+}
