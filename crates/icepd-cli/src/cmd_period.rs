@@ -28,7 +28,8 @@ pub struct PeriodArgs {
 
 pub fn run(a: &PeriodArgs) -> Result<()> {
     let window = read_window(&a.file, &a.column, a.from_s, a.to_s)?;
-    let dt = (window[window.len() - 1].0 - window[0].0) / (window.len() - 1) as f64;
+    let ts: Vec<f64> = window.iter().map(|w| w.0).collect();
+    let dt = icepd::analysis::sample_interval(&ts);
     let values: Vec<f64> = window.iter().map(|w| w.1).collect();
     let period = icepd::analysis::dominant_period(&values, dt);
     let (t0, t1) = (window[0].0, window[window.len() - 1].0);

@@ -87,6 +87,18 @@ pub fn load_magnitude(
     }
 }
 
+/// The sample interval of a load history's rows (s): the median spacing of `ts`, so that a
+/// shorter last row (a run ending between two output steps) does not shift it. NaN with
+/// fewer than two rows.
+pub fn sample_interval(ts: &[f64]) -> f64 {
+    let mut d: Vec<f64> = ts.windows(2).map(|w| w[1] - w[0]).collect();
+    if d.is_empty() {
+        return f64::NAN;
+    }
+    d.sort_by(f64::total_cmp);
+    d[d.len() / 2]
+}
+
 /// Dominant period (s) of a uniformly sampled signal: the peak of its periodogram after the
 /// least-squares line is removed, searched over periods from 4 samples up to half the record
 /// length on a frequency grid 8 times finer than the record's own (k/T). NaN if the record is
@@ -349,6 +361,13 @@ mod tests {
         assert!((interval - 2.5).abs() < 0.05, "interval {interval}");
         assert!(s.largest[0].value_n > 100e3 && s.largest[0].value_n < 115e3);
         assert_eq!(s.largest.len(), 5);
+    }
+
+    #[test]
+    fn sample_interval_ignores_a_short_last_row() {
+        let ts = [0.0, 0.5, 1.0, 1.5, 2.0, 2.1];
+        assert_eq!(sample_interval(&ts), 0.5);
+        assert!(sample_interval(&[1.0]).is_nan());
     }
 
     #[test]

@@ -591,6 +591,8 @@ fn tables_and_fits_hold_the_case_results() {
             "mean_load_magnitude_engaged_n",
             "max_load_magnitude_n",
             "load_period_s",
+            "resistance_peak_count",
+            "resistance_peak_interval_s",
             "lindqvist_resistance_n",
             "riska_resistance_n",
             "wall_s",
@@ -623,6 +625,34 @@ fn tables_and_fits_hold_the_case_results() {
         ] {
             let v: f64 = row[col(&rows, q)].parse().unwrap();
             assert_eq!(v, summary[q].as_f64().unwrap(), "{q}");
+        }
+        // The load period: the summary's, recomputed from the case's history (the rows' median
+        // spacing for the sample interval).
+        let period = &row[col(&rows, "load_period_s")];
+        match summary["load_period_s"].as_f64() {
+            Some(p) => {
+                let t: f64 = period.parse().unwrap();
+                assert!((t - p).abs() <= 1e-6 * p, "{t} vs {p}");
+            }
+            None => assert!(period.parse::<f64>().map_or(true, f64::is_nan), "{period}"),
+        }
+        // The peaks: the summary's count and interval.
+        let peaks = &summary["resistance_peaks"];
+        assert_eq!(
+            row[col(&rows, "resistance_peak_count")]
+                .parse::<f64>()
+                .unwrap(),
+            peaks["count"].as_f64().unwrap()
+        );
+        assert!(peaks["count"].as_u64().unwrap() >= 1, "{peaks}");
+        match peaks["mean_interval_s"].as_f64() {
+            Some(i) => assert_eq!(
+                row[col(&rows, "resistance_peak_interval_s")]
+                    .parse::<f64>()
+                    .unwrap(),
+                i
+            ),
+            None => assert_eq!(peaks["count"].as_u64(), Some(1)),
         }
         // |F| is at least each component's share: its mean bounds the components' means.
         let q = |k: &str| summary[k].as_f64().unwrap();
@@ -780,6 +810,7 @@ fn tables_and_fits_hold_the_case_results() {
         "mean_load_magnitude_n",
         "mean_load_magnitude_engaged_n",
         "max_load_magnitude_n",
+        "resistance_peaks",
     ] {
         assert!(old.as_object_mut().unwrap().remove(k).is_some(), "{k}");
     }
@@ -791,6 +822,8 @@ fn tables_and_fits_hold_the_case_results() {
         "mean_load_magnitude_n",
         "mean_load_magnitude_engaged_n",
         "max_load_magnitude_n",
+        "resistance_peak_count",
+        "resistance_peak_interval_s",
     ] {
         let (a, b) = (&rows[1][col(&rows, q)], &again[1][col(&again, q)]);
         match (a.parse::<f64>(), b.parse::<f64>()) {

@@ -56,7 +56,7 @@ use std::sync::Mutex;
 use toml::{Table, Value};
 
 /// The per-case results a sweep tabulates (columns of `sweep.csv` after the varied keys).
-pub const RESULT_COLUMNS: [&str; 12] = [
+pub const RESULT_COLUMNS: [&str; 14] = [
     "mean_resistance_n",
     "mean_resistance_engaged_n",
     "max_resistance_n",
@@ -66,13 +66,15 @@ pub const RESULT_COLUMNS: [&str; 12] = [
     "mean_load_magnitude_engaged_n",
     "max_load_magnitude_n",
     "load_period_s",
+    "resistance_peak_count",
+    "resistance_peak_interval_s",
     "lindqvist_resistance_n",
     "riska_resistance_n",
     "wall_s",
 ];
 
 /// Quantities that `[reference]` values and fits may refer to.
-pub const COMPARABLE: [&str; 11] = [
+pub const COMPARABLE: [&str; 13] = [
     "mean_resistance_n",
     "mean_resistance_engaged_n",
     "max_resistance_n",
@@ -82,6 +84,8 @@ pub const COMPARABLE: [&str; 11] = [
     "mean_load_magnitude_engaged_n",
     "max_load_magnitude_n",
     "load_period_s",
+    "resistance_peak_count",
+    "resistance_peak_interval_s",
     "lindqvist_resistance_n",
     "riska_resistance_n",
 ];

@@ -124,10 +124,21 @@ struct SummaryFields {
     #[serde(default)]
     engaged_window_s: Option<[f64; 2]>,
     load_period_s: Option<f64>,
+    /// Absent from summaries written before it was recorded (session 21): computed from the
+    /// case's `ice_load.csv` over the summary's window.
+    #[serde(default)]
+    resistance_peaks: Option<PeakFields>,
     lindqvist_resistance_n: Option<f64>,
     wall_s: Option<f64>,
     particles: Option<f64>,
     steps: Option<f64>,
+}
+
+/// The fields of `resistance_peaks` in `summary.json` a sweep reads.
+#[derive(serde::Deserialize)]
+struct PeakFields {
+    count: usize,
+    mean_interval_s: Option<f64>,
 }
 
 /// A fit over the finished cases.
@@ -563,6 +574,10 @@ fn read_result(dir: &Path, case: &Case) -> Result<CaseResult, SweepError> {
         }),
         _ => magnitude_from_history(dir, s.mean_window_s, s.engaged_window_s),
     };
+    let peaks = match s.resistance_peaks {
+        Some(p) => Some(p),
+        None => peaks_from_history(dir, s.mean_window_s),
+    };
     Ok(CaseResult {
         case: case.name.clone(),
         values: [
@@ -574,7 +589,9 @@ fn read_result(dir: &Path, case: &Case) -> Result<CaseResult, SweepError> {
             f(magnitude.map(|m| m.mean_n)),
             f(magnitude.and_then(|m| m.mean_engaged_n)),
             f(magnitude.map(|m| m.max_n)),
-            f(s.load_period_s),
+            period_from_history(dir, s.mean_window_s).unwrap_or(f(s.load_period_s)),
+            peaks.as_ref().map_or(f64::NAN, |p| p.count as f64),
+            f(peaks.and_then(|p| p.mean_interval_s)),
             f(s.lindqvist_resistance_n),
             // From the case's scenario, so that summaries written before it was recorded
             // still tabulate it.
@@ -608,6 +625,39 @@ fn magnitude_from_history(
         window?,
         engaged,
     ))
+}
+
+/// The load period of a case from its `ice_load.csv` over the summary's window, by the
+/// current estimator (`analysis::dominant_period`): summaries written before its last change
+/// (session 21: a peak at the end of the search is "not resolved") keep the value they were
+/// written with, the table gives the current one. The sample interval is the rows' median
+/// spacing (`analysis::sample_interval`). None without a history or window.
+fn period_from_history(dir: &Path, window: Option<[f64; 2]>) -> Option<f64> {
+    let [w0, w1] = window?;
+    let [t, fx] = output::read_columns(&dir.join("ice_load.csv"), ["t_s", "fx_n"])?;
+    let (wt, wy): (Vec<f64>, Vec<f64>) = t
+        .iter()
+        .zip(&fx)
+        .filter(|(t, _)| **t >= w0 && **t <= w1)
+        .map(|(t, f)| (*t, -f))
+        .unzip();
+    Some(analysis::dominant_period(
+        &wy,
+        analysis::sample_interval(&wt),
+    ))
+}
+
+/// [`PeakFields`] of a case whose summary predates them, from its `ice_load.csv` over the
+/// summary's window (as the run computes them).
+fn peaks_from_history(dir: &Path, window: Option<[f64; 2]>) -> Option<PeakFields> {
+    let [w0, w1] = window?;
+    let [t, fx] = output::read_columns(&dir.join("ice_load.csv"), ["t_s", "fx_n"])?;
+    let resistance: Vec<f64> = fx.iter().map(|v| -v).collect();
+    let p = analysis::peak_summary(&t, &resistance, w0, w1);
+    Some(PeakFields {
+        count: p.count,
+        mean_interval_s: p.mean_interval_s,
+    })
 }
 
 pub(super) fn case_of<'a>(sweep: &'a Sweep, r: &CaseResult) -> Option<&'a Case> {

@@ -111,6 +111,8 @@ fn quantity_title(q: &str) -> &'static str {
         "mean_load_magnitude_engaged_n" => "engaged mean load magnitude (N)",
         "max_load_magnitude_n" => "max load magnitude (N)",
         "load_period_s" => "load period (s)",
+        "resistance_peak_count" => "resistance peaks",
+        "resistance_peak_interval_s" => "peak interval (s)",
         "lindqvist_resistance_n" => "Lindqvist (N)",
         "riska_resistance_n" => "Riska (N)",
         "wall_s" => "wall (s)",
@@ -119,7 +121,7 @@ fn quantity_title(q: &str) -> &'static str {
 }
 
 /// The results `sweep.md` shows after the comparisons with the formulas and references.
-const MD_QUANTITIES: [&str; 7] = [
+const MD_QUANTITIES: [&str; 9] = [
     "mean_resistance_engaged_n",
     "max_resistance_n",
     "mean_vertical_n",
@@ -127,6 +129,8 @@ const MD_QUANTITIES: [&str; 7] = [
     "mean_load_magnitude_engaged_n",
     "max_load_magnitude_n",
     "load_period_s",
+    "resistance_peak_count",
+    "resistance_peak_interval_s",
 ];
 
 /// The results whose spread over the cases `sweep.md` and `spread.csv` give.
@@ -217,7 +221,7 @@ pub fn md_text(
         ));
     }
     s.push_str(
-        "\nResistance: the longitudinal ice load on the structure (−Fx); means over the icebreaking window (first contact to the end of the run), and the engaged mean once the whole waterline breadth is in the ice (first contact + the structure's waterline entrance length / speed; — for a run too short, or recorded before it was); Lindqvist without the submersion term; Riska (Finnish-Swedish Ice Class Rules) with `ship.bow_length_m` and `ship.parallel_length_m`. Load magnitude: |F| of the whole ice load vector (resistance, lateral and vertical). Relative differences are (icepd − other)/other.\n\n",
+        "\nResistance: the longitudinal ice load on the structure (−Fx); means over the icebreaking window (first contact to the end of the run), and the engaged mean once the whole waterline breadth is in the ice (first contact + the structure's waterline entrance length / speed; — for a run too short, or recorded before it was); Lindqvist without the submersion term; Riska (Finnish-Swedish Ice Class Rules) with `ship.bow_length_m` and `ship.parallel_length_m`. Load magnitude: |F| of the whole ice load vector (resistance, lateral and vertical). Load period: the dominant period of the resistance over the window, — when none shorter than half the window dominates; resistance peaks: their number above the window's mean, two maxima counting as two only if the load falls below half the smaller between them (Rayleigh separation), and the mean interval between them. Relative differences are (icepd − other)/other.\n\n",
     );
     let mut head: Vec<String> = sweep.varied.iter().map(|k| format!("`{k}`")).collect();
     head.push("mean resistance (N)".into());
