@@ -295,10 +295,12 @@ pub fn run(cli: Cli) -> Result<()> {
 fn run_in_pool(cli: Cli) -> Result<()> {
     let start = Instant::now();
     tracing::info!(
-        "icepd {} | {} | {} threads",
+        "icepd {} | {} | {} threads | bond kernel {} | {}",
         env!("CARGO_PKG_VERSION"),
         std::env::args().collect::<Vec<_>>().join(" "),
-        rayon::current_num_threads()
+        rayon::current_num_threads(),
+        icepd::bonds::Kernel::best().name(),
+        icepd::record::cpu_model().unwrap_or_else(|| "CPU unknown".into())
     );
     let r = match cli.command {
         Command::Run(a) => cmd_run::run(&a),

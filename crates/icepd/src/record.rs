@@ -44,6 +44,15 @@ pub struct Segment {
     pub last_step: u64,
     /// Peak resident memory of the process (bytes; 0 where unknown).
     pub peak_memory_bytes: u64,
+    /// The bond kernel that ran (`portable` or `avx512`, `bonds::Kernel`): the kernels have the
+    /// same physics but round differently, so a run continued on a machine with the other
+    /// kernel, or repeated there, agrees with this one statistically, not bit for bit. Absent
+    /// from records written before session 21.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bond_kernel: Option<String>,
+    /// The CPU (`model name` of /proc/cpuinfo; absent where unknown or before session 21).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cpu: Option<String>,
     /// `running`, `completed`, `interrupted`, `blew up` or `failed`.
     pub status: String,
     /// Diagnostic of a failure or blow-up.
@@ -77,6 +86,7 @@ impl RunRecord {
         info: &RunInfo,
         scenario_hash: u64,
         step: u64,
+        bond_kernel: &str,
         previous: Option<RunRecord>,
     ) -> Self {
         let now = SystemTime::now();
@@ -93,6 +103,8 @@ impl RunRecord {
             first_step: step,
             last_step: step,
             peak_memory_bytes: 0,
+            bond_kernel: Some(bond_kernel.into()),
+            cpu: cpu_model(),
             status: "running".into(),
             message: None,
         };
@@ -150,6 +162,16 @@ impl RunRecord {
         let text = std::fs::read_to_string(dir.join("run.json")).ok()?;
         serde_json::from_str(&text).ok()
     }
+}
+
+/// The CPU's model name (Linux: the first `model name` of /proc/cpuinfo), if known.
+pub fn cpu_model() -> Option<String> {
+    let info = std::fs::read_to_string("/proc/cpuinfo").ok()?;
+    info.lines()
+        .find(|l| l.starts_with("model name"))
+        .and_then(|l| l.split_once(':'))
+        .map(|(_, v)| v.trim().to_string())
+        .filter(|v| !v.is_empty())
 }
 
 fn unix_s(t: SystemTime) -> f64 {
@@ -226,6 +248,31 @@ mod tests {
         assert_eq!(utc_string(t), "2000-02-29T01:02:03Z");
         let t = UNIX_EPOCH + Duration::from_secs(1_735_689_599); // last second of 2024
         assert_eq!(utc_string(t), "2024-12-31T23:59:59Z");
+    }
+
+    /// A record written before segments named their kernel and CPU still reads, and a resumed
+    /// run appends a segment that names them.
+    #[test]
+    fn records_without_kernel_read_and_resume() {
+        let old = r#"{"version":"icepd 0.1.0","git_commit":"x","command_line":"icepd run",
+            "threads":2,"start_utc":"2026-12-17T00:00:00Z","end_utc":null,"wall_s":1.0,
+            "peak_memory_bytes":0,"status":"interrupted","scenario_hash":"00000000000000ff",
+            "segments":[{"program":"icepd 0.1.0","git_commit":"x","command_line":"icepd run",
+            "threads":2,"start_utc":"2026-12-17T00:00:00Z","end_utc":null,"start_unix_s":0.0,
+            "end_unix_s":null,"wall_s":1.0,"first_step":0,"last_step":10,
+            "peak_memory_bytes":0,"status":"interrupted"}]}"#;
+        let rec: RunRecord = serde_json::from_str(old).expect("an old record reads");
+        assert_eq!(rec.segments[0].bond_kernel, None);
+        let rec = RunRecord::begin(&RunInfo::default(), 0xff, 10, "portable", Some(rec));
+        assert_eq!(rec.segments.len(), 2);
+        assert_eq!(rec.segments[1].bond_kernel.as_deref(), Some("portable"));
+        let json = serde_json::to_string(&rec).unwrap();
+        assert!(json.contains("\"bond_kernel\":\"portable\""), "{json}");
+        assert_eq!(
+            json.matches("bond_kernel").count(),
+            1,
+            "none written for the old segment"
+        );
     }
 
     #[test]

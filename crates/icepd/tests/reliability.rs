@@ -148,6 +148,13 @@ fn interrupted_and_resumed_run_writes_identical_output() {
     assert_eq!(rec.segments[2].last_step, summary.steps);
     assert_eq!(rec.status, "completed");
     assert!(rec.wall_s > 0.0 && rec.end_utc.is_some());
+    // Each segment names the bond kernel that ran (the kernels round differently).
+    for seg in &rec.segments {
+        assert_eq!(
+            seg.bond_kernel.as_deref(),
+            Some(icepd::bonds::Kernel::best().name())
+        );
+    }
 }
 
 /// A checkpoint is resumed by a scenario that names the tensile strength (σt = E·s0t) in place

@@ -353,7 +353,13 @@ pub fn run_with(
     if run.images {
         std::fs::create_dir_all(dir.join("images"))?;
     }
-    let mut record = RunRecord::begin(&opts.info, sim.scenario.physics_hash(), sim.step, previous);
+    let mut record = RunRecord::begin(
+        &opts.info,
+        sim.scenario.physics_hash(),
+        sim.step,
+        sim.ice.kernel().name(),
+        previous,
+    );
     record.write(dir)?;
     let steps = res.steps;
     let start_step = sim.step;
