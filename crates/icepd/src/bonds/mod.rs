@@ -983,10 +983,7 @@ impl KernelCtx<'_> {
                         }
                         let masked = state == RowState::Mixed;
                         if masked {
-                            for (k, m) in mask[..n].iter_mut().enumerate() {
-                                let x = lo + k;
-                                *m = ((*words.add(x / 64) >> (x % 64)) & 1) as Real;
-                            }
+                            lane_mask(words, lo, hi, &mut mask[..n]);
                         }
                         let sc = if SERIES {
                             self.series[oi]
@@ -1107,6 +1104,28 @@ impl KernelCtx<'_> {
             }
         });
         broken
+    }
+}
+
+/// The bond bits of lanes lo..hi of one row and offset as 1.0 (intact) or 0.0 (broken), into
+/// `mask[..hi − lo]`. 32 lanes at a time from one 32-bit window of the row's words, converted
+/// through i32: the lane-by-lane u64 → float conversion it replaces did not vectorise and took
+/// a third of the portable kernel's time on a torn sheet (perf, session 21). Same values.
+#[inline]
+unsafe fn lane_mask(words: *const u64, lo: usize, hi: usize, mask: &mut [Real]) {
+    let last_word = (hi - 1) / 64;
+    for (c, chunk) in mask.chunks_mut(32).enumerate() {
+        let x0 = lo + 32 * c;
+        let (wi, sh) = (x0 / 64, x0 % 64);
+        let mut bits = *words.add(wi) >> sh;
+        // Lanes past this word's end come from the next, which exists if they are in the row.
+        if sh > 32 && wi < last_word {
+            bits |= *words.add(wi + 1) << (64 - sh);
+        }
+        let bits = bits as u32;
+        for (b, m) in chunk.iter_mut().enumerate() {
+            *m = ((bits >> b) & 1) as i32 as Real;
+        }
     }
 }
 
@@ -1367,5 +1386,27 @@ fn bond_row<const CORR: bool, const SERIES: bool, const PAIR: bool>(
         (false, false) => kernel!(false, false),
         (true, true) => kernel!(true, true),
         (true, false) => kernel!(true, false),
+    }
+}
+
+#[cfg(test)]
+mod lane_mask_tests {
+    use super::*;
+
+    /// Every window of a two-word row: the mask is each lane's bit.
+    #[test]
+    fn lane_mask_is_each_lanes_bit() {
+        let words: [u64; 3] = [0x8000_0001_F0F0_1234, 0xDEAD_BEEF_0123_4567, 0x5555];
+        let bit = |x: usize| ((words[x / 64] >> (x % 64)) & 1) as Real;
+        let mut mask = vec![-1.0 as Real; 192];
+        for lo in 0..128 {
+            for hi in lo + 1..=128 {
+                let n = hi - lo;
+                unsafe { lane_mask(words.as_ptr(), lo, hi, &mut mask[..n]) };
+                for k in 0..n {
+                    assert_eq!(mask[k], bit(lo + k), "lo {lo} hi {hi} lane {k}");
+                }
+            }
+        }
     }
 }
