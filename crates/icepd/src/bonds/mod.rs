@@ -962,6 +962,18 @@ impl KernelCtx<'_> {
             for iz in 0..nz {
                 for iy in y0..y1 {
                     let ri = iy + ny * iz;
+                    // The bond-state words of each offset for two rows ahead: the offsets'
+                    // words lie a whole offset plane apart, too many streams for the
+                    // hardware prefetcher (perf, session 21).
+                    #[cfg(target_arch = "x86_64")]
+                    if iy + 2 < y1 {
+                        for oi in 0..b.offsets.len() {
+                            let w = self.aptr.0.add((oi * rows + ri + 2) * wpr);
+                            core::arch::x86_64::_mm_prefetch::<{ core::arch::x86_64::_MM_HINT_T0 }>(
+                                w as *const i8,
+                            );
+                        }
+                    }
                     for (oi, o) in b.offsets.iter().enumerate() {
                         let jy = iy + o.d[1] as usize;
                         let jz = iz as i64 + o.d[2] as i64;
