@@ -542,11 +542,26 @@ pub fn run(a: &RunArgs) -> Result<()> {
             None => String::new(),
         }
     );
-    println!(
-        "results in {}/ (summary.json, run.json, ice_load.csv, plots/, images/, vtk/ice.pvd)",
-        out.display()
-    );
+    println!("results in {}/ ({})", out.display(), written_files(&s.run));
     Ok(())
+}
+
+/// What a finished run left in its folder, as its closing line lists it.
+fn written_files(run: &icepd::scenario::RunConfig) -> String {
+    let mut files = vec![
+        "summary.json",
+        "run.json",
+        "ice_load.csv",
+        "fragments.csv",
+        "plots/",
+    ];
+    if run.images {
+        files.push("images/");
+    }
+    if run.vtk {
+        files.push("vtk/ice.pvd");
+    }
+    files.join(", ")
 }
 
 /// `base/name` if it holds no run yet, else the first free `base/name-k`.
