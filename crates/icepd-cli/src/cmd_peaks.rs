@@ -4,7 +4,7 @@
 use crate::cmd_period::read_window;
 use crate::input_error;
 use anyhow::Result;
-use icepd::analysis::{load_peaks, LoadPeak, RAYLEIGH_SEPARATION};
+use icepd::analysis::{load_peaks, mean_interval, LoadPeak, RAYLEIGH_SEPARATION};
 use std::path::PathBuf;
 
 /// Load peaks of one column of a load history (`ice_load.csv`).
@@ -55,8 +55,7 @@ pub fn run(a: &PeaksArgs) -> Result<()> {
     let threshold = a.threshold_n.unwrap_or(mean);
     let peaks = load_peaks(&ts, &ys, threshold, a.separation);
     let (t0, t1) = (ts[0], ts[ts.len() - 1]);
-    let interval = (peaks.len() >= 2)
-        .then(|| (peaks[peaks.len() - 1].t_s - peaks[0].t_s) / (peaks.len() - 1) as f64);
+    let interval = mean_interval(&peaks);
     let largest = peaks
         .iter()
         .copied()

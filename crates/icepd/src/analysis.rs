@@ -227,6 +227,13 @@ pub fn load_peaks(ts: &[f64], ys: &[f64], threshold: f64, separation: f64) -> Ve
     peaks
 }
 
+/// Mean time between successive peaks (s): from the first to the last over their number less
+/// one; None with fewer than two.
+pub fn mean_interval(peaks: &[LoadPeak]) -> Option<f64> {
+    (peaks.len() >= 2)
+        .then(|| (peaks[peaks.len() - 1].t_s - peaks[0].t_s) / (peaks.len() - 1) as f64)
+}
+
 /// What a run's summary says of its load peaks ([`load_peaks`] over the summary's window).
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct PeakSummary {
@@ -258,8 +265,7 @@ pub fn peak_summary(ts: &[f64], ys: &[f64], t0: f64, t1: f64) -> PeakSummary {
         wy.iter().sum::<f64>() / wy.len() as f64
     };
     let peaks = load_peaks(&wt, &wy, threshold, RAYLEIGH_SEPARATION);
-    let mean_interval_s = (peaks.len() >= 2)
-        .then(|| (peaks[peaks.len() - 1].t_s - peaks[0].t_s) / (peaks.len() - 1) as f64);
+    let mean_interval_s = mean_interval(&peaks);
     let mut largest = peaks.clone();
     largest.sort_by(|a, b| {
         b.value_n

@@ -574,10 +574,10 @@ fn read_result(dir: &Path, case: &Case) -> Result<CaseResult, SweepError> {
         }),
         _ => magnitude_from_history(dir, s.mean_window_s, s.engaged_window_s),
     };
-    let peaks = match s.resistance_peaks {
-        Some(p) => Some(p),
-        None => peaks_from_history(dir, s.mean_window_s),
-    };
+    let history = resistance_history(dir, s.mean_window_s);
+    let peaks = s
+        .resistance_peaks
+        .or_else(|| history.as_ref().map(peaks_of));
     Ok(CaseResult {
         case: case.name.clone(),
         values: [
@@ -589,7 +589,7 @@ fn read_result(dir: &Path, case: &Case) -> Result<CaseResult, SweepError> {
             f(magnitude.map(|m| m.mean_n)),
             f(magnitude.and_then(|m| m.mean_engaged_n)),
             f(magnitude.map(|m| m.max_n)),
-            period_from_history(dir, s.mean_window_s).unwrap_or(f(s.load_period_s)),
+            history.as_ref().map_or(f(s.load_period_s), period_of),
             peaks.as_ref().map_or(f64::NAN, |p| p.count as f64),
             f(peaks.and_then(|p| p.mean_interval_s)),
             f(s.lindqvist_resistance_n),
@@ -627,37 +627,37 @@ fn magnitude_from_history(
     ))
 }
 
-/// The load period of a case from its `ice_load.csv` over the summary's window, by the
-/// current estimator (`analysis::dominant_period`): summaries written before its last change
-/// (session 21: a peak at the end of the search is "not resolved") keep the value they were
-/// written with, the table gives the current one. The sample interval is the rows' median
-/// spacing (`analysis::sample_interval`). None without a history or window.
-fn period_from_history(dir: &Path, window: Option<[f64; 2]>) -> Option<f64> {
+/// The resistance over the summary's window from a case's `ice_load.csv`: (t, −Fx) of the rows
+/// in it. None without a history or window.
+fn resistance_history(dir: &Path, window: Option<[f64; 2]>) -> Option<(Vec<f64>, Vec<f64>)> {
     let [w0, w1] = window?;
     let [t, fx] = output::read_columns(&dir.join("ice_load.csv"), ["t_s", "fx_n"])?;
-    let (wt, wy): (Vec<f64>, Vec<f64>) = t
-        .iter()
-        .zip(&fx)
-        .filter(|(t, _)| **t >= w0 && **t <= w1)
-        .map(|(t, f)| (*t, -f))
-        .unzip();
-    Some(analysis::dominant_period(
-        &wy,
-        analysis::sample_interval(&wt),
-    ))
+    Some(
+        t.iter()
+            .zip(&fx)
+            .filter(|(t, _)| **t >= w0 && **t <= w1)
+            .map(|(t, f)| (*t, -f))
+            .unzip(),
+    )
 }
 
-/// [`PeakFields`] of a case whose summary predates them, from its `ice_load.csv` over the
-/// summary's window (as the run computes them).
-fn peaks_from_history(dir: &Path, window: Option<[f64; 2]>) -> Option<PeakFields> {
-    let [w0, w1] = window?;
-    let [t, fx] = output::read_columns(&dir.join("ice_load.csv"), ["t_s", "fx_n"])?;
-    let resistance: Vec<f64> = fx.iter().map(|v| -v).collect();
-    let p = analysis::peak_summary(&t, &resistance, w0, w1);
-    Some(PeakFields {
+/// The load period of a case's history by the current estimator (`analysis::dominant_period`):
+/// summaries written before its last change (session 21: a peak at the end of the search is
+/// "not resolved") keep the value they were written with, the table gives the current one.
+/// The sample interval is the rows' median spacing (`analysis::sample_interval`).
+fn period_of(history: &(Vec<f64>, Vec<f64>)) -> f64 {
+    analysis::dominant_period(&history.1, analysis::sample_interval(&history.0))
+}
+
+/// [`PeakFields`] of a case whose summary predates them, from its history (as the run
+/// computes them).
+fn peaks_of(history: &(Vec<f64>, Vec<f64>)) -> PeakFields {
+    let (t, r) = history;
+    let p = analysis::peak_summary(t, r, f64::NEG_INFINITY, f64::INFINITY);
+    PeakFields {
         count: p.count,
         mean_interval_s: p.mean_interval_s,
-    })
+    }
 }
 
 pub(super) fn case_of<'a>(sweep: &'a Sweep, r: &CaseResult) -> Option<&'a Case> {
