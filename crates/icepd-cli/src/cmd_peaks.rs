@@ -1,27 +1,16 @@
 //! `icepd peaks`: the load peaks of a load history written by `icepd run` (`ice_load.csv`),
 //! separated as full-scale ship ice-load records are (`analysis::load_peaks`).
 
-use crate::cmd_period::read_window;
+use crate::cmd_period::HistoryArgs;
 use crate::input_error;
 use anyhow::Result;
 use icepd::analysis::{load_peaks, mean_interval, LoadPeak, RAYLEIGH_SEPARATION};
-use std::path::PathBuf;
 
 /// Load peaks of one column of a load history (`ice_load.csv`).
 #[derive(clap::Args, Debug, Clone)]
 pub struct PeaksArgs {
-    /// The history: a CSV with a `t_s` column, as `icepd run` writes `DIR/ice_load.csv`.
-    pub file: PathBuf,
-    /// The column to analyse.
-    #[arg(long, default_value = "resistance_n")]
-    pub column: String,
-    /// Start of the window (s); default: the first sample with a non-zero value of the column
-    /// (first contact).
-    #[arg(long, value_name = "S", allow_negative_numbers = true)]
-    pub from_s: Option<f64>,
-    /// End of the window (s); default: the last sample.
-    #[arg(long, value_name = "S", allow_negative_numbers = true)]
-    pub to_s: Option<f64>,
+    #[command(flatten)]
+    pub history: HistoryArgs,
     /// Only maxima above this load count as peaks (N); default: the window's mean, as the run
     /// summary's `resistance_peaks`.
     #[arg(long, value_name = "N", allow_negative_numbers = true)]
@@ -49,7 +38,7 @@ pub fn run(a: &PeaksArgs) -> Result<()> {
             )));
         }
     }
-    let window = read_window(&a.file, &a.column, a.from_s, a.to_s)?;
+    let window = a.history.read()?;
     let (ts, ys): (Vec<f64>, Vec<f64>) = window.iter().copied().unzip();
     let mean = ys.iter().sum::<f64>() / ys.len() as f64;
     let threshold = a.threshold_n.unwrap_or(mean);
@@ -64,7 +53,7 @@ pub fn run(a: &PeaksArgs) -> Result<()> {
         println!(
             "{}",
             serde_json::json!({
-                "column": a.column,
+                "column": a.history.column,
                 "window_s": [t0, t1],
                 "threshold_n": threshold,
                 "separation": a.separation,
@@ -77,7 +66,7 @@ pub fn run(a: &PeaksArgs) -> Result<()> {
     }
     println!(
         "{}: {} peaks above {threshold:.0} N over [{t0:.3}, {t1:.3}] s (separation {}: the load falls below {} × the smaller between two){}",
-        a.column,
+        a.history.column,
         peaks.len(),
         a.separation,
         a.separation,

@@ -6,9 +6,10 @@ use crate::input_error;
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
 
-/// Dominant period of one column of a load history (`ice_load.csv`).
+/// A column of a load history (`ice_load.csv`) over a window: the input of `icepd period` and
+/// `icepd peaks`.
 #[derive(clap::Args, Debug, Clone)]
-pub struct PeriodArgs {
+pub struct HistoryArgs {
     /// The history: a CSV with a `t_s` column, as `icepd run` writes `DIR/ice_load.csv`.
     pub file: PathBuf,
     /// The column to analyse.
@@ -21,13 +22,27 @@ pub struct PeriodArgs {
     /// End of the window (s); default: the last sample.
     #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub to_s: Option<f64>,
+}
+
+impl HistoryArgs {
+    /// The samples `(t_s, value)` of the window ([`read_window`]).
+    pub(crate) fn read(&self) -> Result<Vec<(f64, f64)>> {
+        read_window(&self.file, &self.column, self.from_s, self.to_s)
+    }
+}
+
+/// Dominant period of one column of a load history (`ice_load.csv`).
+#[derive(clap::Args, Debug, Clone)]
+pub struct PeriodArgs {
+    #[command(flatten)]
+    pub history: HistoryArgs,
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
 }
 
 pub fn run(a: &PeriodArgs) -> Result<()> {
-    let window = read_window(&a.file, &a.column, a.from_s, a.to_s)?;
+    let window = a.history.read()?;
     let ts: Vec<f64> = window.iter().map(|w| w.0).collect();
     let dt = icepd::analysis::sample_interval(&ts);
     let values: Vec<f64> = window.iter().map(|w| w.1).collect();
@@ -37,7 +52,7 @@ pub fn run(a: &PeriodArgs) -> Result<()> {
         println!(
             "{}",
             serde_json::json!({
-                "column": a.column,
+                "column": a.history.column,
                 "window_s": [t0, t1],
                 "samples": window.len(),
                 "sample_dt_s": dt,
@@ -47,13 +62,13 @@ pub fn run(a: &PeriodArgs) -> Result<()> {
     } else if period.is_finite() {
         println!(
             "{}: dominant period {period:.3} s over [{t0:.3}, {t1:.3}] s ({} samples every {dt:.3e} s)",
-            a.column,
+            a.history.column,
             window.len()
         );
     } else {
         println!(
             "{}: no dominant period shorter than half the window ({:.3} s) over [{t0:.3}, {t1:.3}] s ({} samples every {dt:.3e} s)",
-            a.column,
+            a.history.column,
             0.5 * window.len() as f64 * dt,
             window.len()
         );
