@@ -474,13 +474,29 @@ pub fn run(a: &RunArgs) -> Result<()> {
             if e.structure_work_j > 0.0 {
                 let pc = |x: f64| 100.0 * x / e.structure_work_j;
                 let opt = |x: Option<f64>| x.map_or("?".into(), |x| format!("{:.0}%", pc(x)));
+                // The dissipating forces a scenario does not use tally exactly 0: left out.
+                let dissipated: String = match e.dissipated {
+                    None => " + dissipated ?".into(),
+                    Some(d) => [
+                        ("drag", d.water_drag_j),
+                        ("damping", d.water_damping_j),
+                        ("crushing", d.hull_crushing_j),
+                        ("hull friction", d.hull_friction_j),
+                        ("rebound limit", d.hull_rebound_j),
+                    ]
+                    .iter()
+                    .filter(|(_, x)| *x != 0.0)
+                    .map(|(name, x)| format!(" + {name} {:.0}%", pc(*x)))
+                    .collect(),
+                };
                 tracing::info!(
-                    "    energy: structure's work {:.4e} J = kinetic {:.0}% + bonds {:.0}% + fracture {} + gravity and buoyancy {:.0}% + rest {}",
+                    "    energy: structure's work {:.4e} J = kinetic {:.0}% + bonds {:.0}% + fracture {} + gravity and buoyancy {:.0}% + hull contact {}{dissipated} + rest {}",
                     e.structure_work_j,
                     pc(e.kinetic_j),
                     pc(e.bond_elastic_j),
                     opt(e.fracture_j),
                     pc(e.water_potential_j),
+                    opt(e.structure_contact_j),
                     opt(e.remainder_j)
                 );
             }

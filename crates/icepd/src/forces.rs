@@ -93,17 +93,37 @@ pub fn floating_draft(thickness: f64, rho_ice: f64, water: &Water) -> f64 {
 }
 
 /// Runs `f(first particle, fx, fy, fz)` over chunks of the force components in parallel.
-fn par_force_chunks(
+/// Each chunk also reports the power its water forces dissipated; the chunks' reports are
+/// summed in chunk order, so the total does not depend on the threads.
+fn par_force_chunks_sum(
     force: &mut crate::bonds::Field3,
-    f: impl Fn(usize, &mut [Real], &mut [Real], &mut [Real]) + Send + Sync,
-) {
+    f: impl Fn(usize, &mut [Real], &mut [Real], &mut [Real]) -> WaterPower + Send + Sync,
+) -> WaterPower {
     const CH: usize = 4096;
     let [fx, fy, fz] = force.split_mut();
-    fz.par_chunks_mut(CH)
+    let parts: Vec<WaterPower> = fz
+        .par_chunks_mut(CH)
         .zip(fx.par_chunks_mut(CH))
         .zip(fy.par_chunks_mut(CH))
         .enumerate()
-        .for_each(|(c, ((fz, fx), fy))| f(c * CH, fx, fy, fz));
+        .map(|(c, ((fz, fx), fy))| f(c * CH, fx, fy, fz))
+        .collect();
+    parts.iter().fold(WaterPower::default(), |a, p| WaterPower {
+        drag_w: a.drag_w + p.drag_w,
+        damping_w: a.damping_w + p.damping_w,
+    })
+}
+
+/// Power the water's velocity-dependent forces take from the ice in one evaluation (W,
+/// positive when dissipated): Σ −f·v V over the particles, at the velocities the forces were
+/// computed from. Gravity and buoyancy have a potential ([`water_potential_energy`]) and are
+/// not in it.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct WaterPower {
+    /// Quadratic drag on broken ice ([`add_water_drag`]).
+    pub drag_w: f64,
+    /// Linear damping of submerged ice ([`Water::damping_per_s`]).
+    pub damping_w: f64,
 }
 
 /// Adds gravity, buoyancy and water damping (force densities) to `body.force`.
@@ -131,12 +151,12 @@ pub fn add_water_forces(
     faces: Option<&WaterFaces>,
     exposure: Option<&[Real]>,
     dt: f64,
-) {
-    water_pass(body, z_ref, water, Some(faces), exposure, dt);
+) -> WaterPower {
+    water_pass(body, z_ref, water, Some(faces), exposure, dt)
 }
 
 /// The one loop of the water's forces: gravity, buoyancy and damping unless `gravity` is
-/// None, then the drag with `exposure`.
+/// None, then the drag with `exposure`; returns the power damping and drag dissipated.
 fn water_pass(
     body: &mut PdBody,
     z_ref: &[Real],
@@ -144,7 +164,7 @@ fn water_pass(
     gravity: Option<Option<&WaterFaces>>,
     exposure: Option<&[Real]>,
     dt: f64,
-) {
+) -> WaterPower {
     let dx = body.lattice.dx;
     let rho = body.pmb.density;
     let damp = water.damping_per_s;
@@ -157,7 +177,9 @@ fn water_pass(
     let drag = exposure.filter(|_| water.drag_coefficient > 0.0);
     let kq = (0.5 * water.density * water.drag_coefficient / dx) as Real;
     let kmax = (rho / dt) as Real;
-    par_force_chunks(&mut body.force, |base, fx, fy, fz| {
+    let vol = body.lattice.volume();
+    par_force_chunks_sum(&mut body.force, |base, fx, fy, fz| {
+        let mut power = WaterPower::default();
         let n = fz.len();
         let (zr, uz) = (&z_ref[base..base + n], &uz[base..base + n]);
         match gravity {
@@ -176,14 +198,18 @@ fn water_pass(
             }
         }
         if kdamp > 0.0 && gravity.is_some() {
+            let mut p = 0.0f64;
             for l in 0..n {
                 let i = base + l;
                 let frac = ((half - (zr[l] + uz[l])) * inv_dx).clamp(0.0, 1.0);
                 let k = kdamp * frac;
-                fx[l] -= k * vel[0][i];
-                fy[l] -= k * vel[1][i];
-                fz[l] -= k * vel[2][i];
+                let v = [vel[0][i], vel[1][i], vel[2][i]];
+                fx[l] -= k * v[0];
+                fy[l] -= k * v[1];
+                fz[l] -= k * v[2];
+                p += (k * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2])) as f64;
             }
+            power.damping_w = p * vol;
         }
         if let Some(exposure) = drag {
             let (ex, vx, vy, vz) = (
@@ -192,22 +218,44 @@ fn water_pass(
                 &vel[1][base..base + n],
                 &vel[2][base..base + n],
             );
-            for l in 0..n {
+            // One lane of the drag; returns the power density it dissipates, k|v|².
+            let mut lane = |l: usize| -> Real {
                 let w = ex[l];
                 let frac = ((half - (zr[l] + uz[l])) * inv_dx).clamp(0.0, 1.0);
                 let (vx, vy, vz) = (vx[l], vy[l], vz[l]);
-                let speed = (vx * vx + vy * vy + vz * vz).sqrt();
-                let k = (kq * w * frac * speed).min(kmax);
+                let speed2 = vx * vx + vy * vy + vz * vz;
+                let k = (kq * w * frac * speed2.sqrt()).min(kmax);
                 // A particle with no broken bond keeps its force as it is (a select, not a
                 // branch: f − 0·v could turn a −0 into +0).
                 let dry = w == 0.0;
                 fx[l] = if dry { fx[l] } else { fx[l] - k * vx };
                 fy[l] = if dry { fy[l] } else { fy[l] - k * vy };
                 fz[l] = if dry { fz[l] } else { fz[l] - k * vz };
+                if dry {
+                    0.0
+                } else {
+                    k * speed2
+                }
+            };
+            // The power summed in DRAG_LANES independent partial sums, so that the loop
+            // stays vectorised (a single running sum would serialise it).
+            let mut acc = [0.0 as Real; DRAG_LANES];
+            let whole = n - n % DRAG_LANES;
+            for b in (0..whole).step_by(DRAG_LANES) {
+                for (j, a) in acc.iter_mut().enumerate() {
+                    *a += lane(b + j);
+                }
             }
+            let mut p: f64 = (whole..n).map(|l| lane(l) as f64).sum();
+            p += acc.iter().map(|&a| a as f64).sum::<f64>();
+            power.drag_w = p * vol;
         }
-    });
+        power
+    })
 }
+
+/// Partial sums of the drag's power in [`water_pass`]: one vector of f32 on AVX-512.
+const DRAG_LANES: usize = 16;
 
 /// [`hydrostatic_force`] of a particle with [`WaterFaces`] flags `fl`: every case computed and
 /// one selected, so that the force loop has no branch.
@@ -418,8 +466,8 @@ pub fn add_water_drag(
     water: &Water,
     exposure: &[Real],
     dt: f64,
-) {
-    water_pass(body, z_ref, water, None, Some(exposure), dt);
+) -> WaterPower {
+    water_pass(body, z_ref, water, None, Some(exposure), dt)
 }
 
 /// Per-particle share of broken bonds, kept up to date from the body's broken-bond list: the

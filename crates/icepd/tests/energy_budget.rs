@@ -9,6 +9,49 @@ use icepd::material::Pmb;
 use icepd::scenario::Scenario;
 use icepd::sim::Simulation;
 
+/// A vertical cylinder (R = 0.8 m) pushed at 2 m/s through a 5 × 5 × 0.6 m sheet for 0.5 s,
+/// with the TOML tables `tables` and the extra `[run]` keys `run`.
+fn cylinder(tables: &str, run: &str) -> Scenario {
+    Scenario::from_toml(&format!(
+        r#"
+title = "energy budget"
+[ice]
+length_m = 5.0
+width_m = 5.0
+thickness_m = 0.6
+layers = 3
+[structure]
+speed_m_per_s = 2.0
+start_gap_m = 0.0
+[structure.shape]
+kind = "vertical_cylinder"
+radius_m = 0.8
+height_m = 4.0
+{tables}
+[run]
+duration_s = 0.5
+snapshot_interval_s = 0.0
+vtk = false
+images = false
+{run}"#
+    ))
+    .unwrap()
+}
+
+/// Steps `s` through its duration, summing the structure's work, and returns the budget.
+fn run_budget(s: &Scenario) -> (Simulation, icepd::sim::EnergyBudget) {
+    let mut sim = Simulation::new(s).unwrap();
+    let v: DVec3 = sim.structure.velocity;
+    let steps = (s.run.duration_s / sim.dt) as usize;
+    let mut work = 0.0;
+    for _ in 0..steps {
+        let f = sim.step();
+        work -= (f[0] * v.x + f[1] * v.y + f[2] * v.z) * sim.dt;
+    }
+    let b = sim.energy_budget(work);
+    (sim, b)
+}
+
 /// A uniaxial stretch ε = 1.5 s0 along x breaks the bonds whose direction has n_x² > 1/1.5
 /// (their stretch ≈ ε n_x²) and keeps the others: the energy before is that of the bonds kept
 /// plus the tally of those broken, to rounding.
@@ -54,40 +97,14 @@ fn broken_bonds_take_exactly_their_elastic_energy() {
 /// rest is a few per cent of the work and halves with the time step.
 #[test]
 fn the_budget_closes_when_every_force_is_conservative() {
-    let toml = r#"
-title = "energy budget"
-[ice]
-length_m = 5.0
-width_m = 5.0
-thickness_m = 0.6
-layers = 3
-[structure]
-speed_m_per_s = 2.0
-start_gap_m = 0.0
-[structure.shape]
-kind = "vertical_cylinder"
-radius_m = 0.8
-height_m = 4.0
-[contact]
-exit_speed_m_s = 1000.0
-[run]
-duration_s = 0.5
-snapshot_interval_s = 0.0
-vtk = false
-images = false
-"#;
     let mut rest = Vec::new();
     for safety in [0.8, 0.4] {
-        let s = Scenario::from_toml(&format!("{toml}safety = {safety}\n")).unwrap();
-        let mut sim = Simulation::new(&s).unwrap();
-        let v: DVec3 = sim.structure.velocity;
-        let steps = (0.5 / sim.dt) as usize;
-        let mut work = 0.0;
-        for _ in 0..steps {
-            let f = sim.step();
-            work -= (f[0] * v.x + f[1] * v.y + f[2] * v.z) * sim.dt;
-        }
-        let b = sim.energy_budget(work);
+        let s = cylinder(
+            "[contact]\nexit_speed_m_s = 1000.0\n",
+            &format!("safety = {safety}\n"),
+        );
+        let (sim, b) = run_budget(&s);
+        let work = b.structure_work_j;
         let frac = b.fracture_j.unwrap();
         let r = b.remainder_j.unwrap() / b.structure_work_j;
         assert!(
@@ -163,4 +180,92 @@ fn water_potential_is_the_integral_of_the_water_force() {
         }
     }
     assert_eq!(checked, 24);
+}
+
+/// The same cylinder with the forces that have no potential on: quadratic drag on broken ice,
+/// linear damping, Coulomb friction μ = 0.15 and the hull's rebound limit, the sheet breaking;
+/// then also a 1 MPa crushing cap, under which the hull crushes its way through without
+/// breaking the sheet. Those forces take a large share of the work, and once their tallies
+/// and the contact's elastic energy are counted the budget closes as tightly as the
+/// conservative one; without them it would not.
+#[test]
+fn the_budget_closes_with_crushing_drag_friction_and_the_rebound_limit() {
+    for cap in [0.0, 1.0e6] {
+        let s = cylinder(
+            &format!(
+                "[water]\ndrag_coefficient = 1.0\ndamping_per_s = 2.0\n[contact]\nfriction = 0.15\nexit_speed_m_s = 0.2\ncrushing_pressure_pa = {cap}\n"
+            ),
+            "",
+        );
+        let (_, b) = run_budget(&s);
+        let work = b.structure_work_j;
+        let d = b.dissipated.unwrap();
+        eprintln!("cap {cap} Pa: {b:?}");
+        let mut terms = vec![
+            ("drag", d.water_drag_j),
+            ("damping", d.water_damping_j),
+            ("friction", d.hull_friction_j),
+            ("rebound limit", d.hull_rebound_j),
+        ];
+        if cap > 0.0 {
+            // The hull crushes a channel without breaking the sheet: most of the work.
+            assert!(
+                d.hull_crushing_j > 0.6 * work && d.hull_crushing_j < work,
+                "crushing {} J of {work} J",
+                d.hull_crushing_j
+            );
+            assert!(b.fracture_j.unwrap() < 0.01 * work, "{b:?}");
+        } else {
+            terms.push(("fracture", b.fracture_j.unwrap()));
+        }
+        for (name, x) in terms {
+            assert!(x > 1e-4 * work, "cap {cap} Pa: {name}: {x} J of {work} J");
+        }
+        let rest = b.remainder_j.unwrap();
+        assert!(
+            d.total_j() > 0.1 * work,
+            "cap {cap} Pa: dissipated {} J of {work} J",
+            d.total_j()
+        );
+        assert!(
+            rest.abs() < 0.05 * work,
+            "cap {cap} Pa: rest {rest} J of {work} J after {} J dissipated",
+            d.total_j()
+        );
+    }
+}
+
+/// −dφ/dd of the exact surface's elastic potential is its wall force up to the knee (the cap,
+/// or the surface), and zero past it, where pushing further is crushing, not storing.
+#[test]
+fn wall_potential_is_the_integral_of_the_wall_force_up_to_the_knee() {
+    use icepd::contact::{surface_wall_force, surface_wall_potential, WallKnee};
+    let (c_sh, dx) = (5.0 * 3.0e15, 0.125);
+    let range = dx;
+    let wall0 = surface_wall_force(c_sh, dx, range, 0.0);
+    for cap in [0.0, 0.3 * wall0] {
+        let knee = WallKnee::new(c_sh, dx, range, cap);
+        if cap > 0.0 {
+            assert!((surface_wall_force(c_sh, dx, range, knee.knee) / cap - 1.0).abs() < 1e-9);
+            assert!(knee.knee > 0.0 && knee.top == cap);
+        } else {
+            assert_eq!((knee.knee, knee.top), (0.0, wall0));
+        }
+        assert_eq!(surface_wall_potential(c_sh, dx, range, &knee, range), 0.0);
+        for t in [-0.5, -0.1, 0.05, 0.2, 0.4, 0.6, 0.8, 0.95] {
+            let d = t * range;
+            let h = 1e-7 * range;
+            let phi = |d: f64| surface_wall_potential(c_sh, dx, range, &knee, d);
+            let force = -(phi(d + h) - phi(d - h)) / (2.0 * h);
+            let expected = if d > knee.knee {
+                surface_wall_force(c_sh, dx, range, d)
+            } else {
+                0.0
+            };
+            assert!(
+                (force - expected).abs() <= 1e-5 * wall0,
+                "cap {cap}, d = {d}: −dφ/dd = {force}, wall {expected}"
+            );
+        }
+    }
 }

@@ -342,44 +342,59 @@ fn run_record_and_resolved_scenario_are_written() {
     assert_eq!(back.physics_hash(), s.physics_hash());
 }
 
-/// A checkpoint of format 1 (before the fracture energy was carried) still resumes: the
-/// results are those of the uninterrupted run, and the energy budget says the fracture
-/// energy is not known rather than give a wrong one.
+/// Checkpoints of the older formats resume: format 1 (no fracture tally) and format 2 (no
+/// dissipation tallies) give the same loads, with what they did not carry reported unknown.
 #[test]
-fn a_format_1_checkpoint_resumes_with_the_fracture_energy_unknown() {
+fn older_checkpoints_resume_with_what_they_lacked_unknown() {
     let s = scenario("");
     let whole = tempdir("v1-whole");
     let RunOutcome::Completed(full) = run_until(&s, &whole, None, false) else {
         panic!("completes");
     };
     assert!(
-        full.energy.fracture_j.is_some_and(|f| f > 0.0),
+        full.energy.fracture_j.is_some_and(|f| f > 0.0)
+            && full
+                .energy
+                .dissipated
+                .is_some_and(|d| d.hull_rebound_j != 0.0),
         "{:?}",
         full.energy
     );
-    let dir = tempdir("v1-parts");
-    run_until(&s, &dir, Some(120), false);
-    // Rewrite the checkpoint as format 1: its payload without the trailing f64.
-    let ckpt = dir.join(CHECKPOINT_FILE);
-    let bytes = read(&ckpt);
-    let head = 8 + 4 + 4 + 8 + 8 + 4;
-    let payload = &bytes[head..bytes.len() - 8];
-    let mut v1 = bytes[..head].to_vec();
-    v1[8..12].copy_from_slice(&1u32.to_le_bytes());
-    v1[24..32].copy_from_slice(&(payload.len() as u64).to_le_bytes());
-    v1[32..36].copy_from_slice(&crc32fast::hash(payload).to_le_bytes());
-    v1.extend_from_slice(payload);
-    std::fs::write(&ckpt, &v1).unwrap();
-    assert_eq!(checkpoint::verify(&ckpt).unwrap().version, 1);
-    let RunOutcome::Completed(resumed) = run_until(&s, &dir, None, true) else {
-        panic!("the format-1 checkpoint resumes");
-    };
-    assert!(read(&whole.join("ice_load.csv")) == read(&dir.join("ice_load.csv")));
-    assert_eq!(resumed.energy.fracture_j, None);
-    assert_eq!(resumed.energy.remainder_j, None);
-    assert_eq!(resumed.energy.kinetic_j, full.energy.kinetic_j);
-    assert_eq!(
-        resumed.energy.structure_work_j,
-        full.energy.structure_work_j
-    );
+    // Format 3 appends the five dissipation tallies to format 2, which appends the fracture
+    // tally to format 1: each older payload is the current one without its tail.
+    for (version, tail) in [(1u32, 6 * 8), (2, 5 * 8)] {
+        let dir = tempdir(&format!("v{version}-parts"));
+        run_until(&s, &dir, Some(120), false);
+        let ckpt = dir.join(CHECKPOINT_FILE);
+        let bytes = read(&ckpt);
+        let head = 8 + 4 + 4 + 8 + 8 + 4;
+        let payload = &bytes[head..bytes.len() - tail];
+        let mut old = bytes[..head].to_vec();
+        old[8..12].copy_from_slice(&version.to_le_bytes());
+        old[24..32].copy_from_slice(&(payload.len() as u64).to_le_bytes());
+        old[32..36].copy_from_slice(&crc32fast::hash(payload).to_le_bytes());
+        old.extend_from_slice(payload);
+        std::fs::write(&ckpt, &old).unwrap();
+        assert_eq!(checkpoint::verify(&ckpt).unwrap().version, version);
+        let RunOutcome::Completed(resumed) = run_until(&s, &dir, None, true) else {
+            panic!("the format-{version} checkpoint resumes");
+        };
+        assert!(read(&whole.join("ice_load.csv")) == read(&dir.join("ice_load.csv")));
+        if version == 1 {
+            assert_eq!(resumed.energy.fracture_j, None);
+        } else {
+            assert_eq!(resumed.energy.fracture_j, full.energy.fracture_j);
+        }
+        assert_eq!(resumed.energy.dissipated, None);
+        assert_eq!(resumed.energy.remainder_j, None);
+        assert_eq!(resumed.energy.kinetic_j, full.energy.kinetic_j);
+        assert_eq!(
+            resumed.energy.structure_contact_j,
+            full.energy.structure_contact_j
+        );
+        assert_eq!(
+            resumed.energy.structure_work_j,
+            full.energy.structure_work_j
+        );
+    }
 }

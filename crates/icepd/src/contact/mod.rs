@@ -15,8 +15,9 @@ mod structure;
 pub use grid::CellGrid;
 pub use ice::IceContact;
 pub use structure::{
-    structure_ice, structure_ice_with, surface_wall_force, Sliding, StructureContact,
-    StructureParticles,
+    structure_contact_energy, structure_ice, structure_ice_power, structure_ice_with,
+    surface_wall_force, surface_wall_potential, HullPower, Sliding, StructureContact,
+    StructureParticles, WallKnee,
 };
 
 /// Contact parameters: c_sh = `stiffness_factor`·c and r_sh = `radius_factor`·dx.

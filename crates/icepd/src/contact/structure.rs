@@ -100,6 +100,48 @@ pub fn structure_ice_with(
     sliding: Sliding,
     params: &ContactParams,
 ) -> [f64; 3] {
+    structure_ice_power(body, pos, structure, shape, origin, sliding, params).0
+}
+
+/// Power the structure–ice contact takes from the ice in one evaluation (W, positive when
+/// dissipated), at the ice's velocities relative to the structure that the forces were
+/// computed from. The wall force of the exact surface depends on the distance alone; while it
+/// grows with depth it stores energy ([`surface_wall_potential`]), past the knee where it
+/// stops growing ([`WallKnee`]) pushing further is crushing. Friction and the rebound limit
+/// have no potential.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct HullPower {
+    /// Crushing: the wall force past its knee (the cap p_c/dx, or its d = 0 value inside the
+    /// surface) times the speed the particle moves in, × V (negative where it moves out).
+    pub crushing_w: f64,
+    /// Coulomb friction: μ|f_n| |v_t| V per sliding particle.
+    pub friction_w: f64,
+    /// The rebound limit (`contact.exit_speed_m_s`): the wall force it withholds from a
+    /// receding particle times its normal speed, × V.
+    pub rebound_w: f64,
+}
+
+impl HullPower {
+    fn add(self, o: HullPower) -> HullPower {
+        HullPower {
+            crushing_w: self.crushing_w + o.crushing_w,
+            friction_w: self.friction_w + o.friction_w,
+            rebound_w: self.rebound_w + o.rebound_w,
+        }
+    }
+}
+
+/// [`structure_ice_with`], also returning the power friction and the rebound limit
+/// dissipated ([`HullPower`], summed in chunk order).
+pub fn structure_ice_power(
+    body: &mut PdBody,
+    pos: &[Vec<Real>; 3],
+    structure: &StructureParticles,
+    shape: Option<&crate::bodies::Shape>,
+    origin: DVec3,
+    sliding: Sliding,
+    params: &ContactParams,
+) -> ([f64; 3], HullPower) {
     use crate::bodies::Geometry;
     let surface = match params.structure_model {
         StructureModel::Surface => shape,
@@ -115,6 +157,7 @@ pub fn structure_ice_with(
     let vi = body.lattice.volume();
     // Force density cap: p_c · dx² / V_i.
     let cap = params.crushing_pressure_pa / dx;
+    let knee = WallKnee::new(c_sh, dx, range, cap);
     let exit = params.exit_speed_m_s;
     let grid = &structure.grid;
     let pts = &structure.points;
@@ -122,13 +165,14 @@ pub fn structure_ice_with(
     let occupied = &structure.occupied;
     const CH: usize = 2048;
     let [fx, fy, fz] = body.force.split_mut();
-    let partial: Vec<[f64; 3]> = fx
+    let partial: Vec<([f64; 3], HullPower)> = fx
         .par_chunks_mut(CH)
         .zip(fy.par_chunks_mut(CH))
         .zip(fz.par_chunks_mut(CH))
         .enumerate()
         .map(|(c, ((fx, fy), fz))| {
             let mut load = [0.0f64; 3];
+            let mut power = HullPower::default();
             for l in 0..fx.len() {
                 let i = c * CH + l;
                 let p = [
@@ -146,7 +190,10 @@ pub fn structure_ice_with(
                     if d < range {
                         let wall = surface_wall_force(c_sh, dx, range, d);
                         let other = DVec3::new(fx[l] as f64, fy[l] as f64, fz[l] as f64);
-                        f = n * exit_limited(wall, n, i, other, vel, sliding, rho, exit);
+                        let (held, vn) = exit_limited(wall, n, i, other, vel, sliding, rho, exit);
+                        power.rebound_w += rebound_power(wall, held, vn, cap) * vi;
+                        power.crushing_w += crushing_power(&knee, d, vn) * vi;
+                        f = n * held;
                     }
                 } else {
                     grid.for_neighbours(p, |k| {
@@ -159,19 +206,22 @@ pub fn structure_ice_with(
                         }
                     });
                 }
-                let f = cap_and_friction(f, i, vel, sliding, cap, mu, rho);
+                let (f, friction) = cap_and_friction(f, i, vel, sliding, cap, mu, rho);
+                power.friction_w += friction * vi;
                 apply_wall_force(f, vi, [&mut fx[l], &mut fy[l], &mut fz[l]], &mut load);
             }
-            load
+            (load, power)
         })
         .collect();
     let mut total = [0.0f64; 3];
-    for p in partial {
+    let mut power = HullPower::default();
+    for (p, w) in partial {
         for k in 0..3 {
             total[k] += p[k];
         }
+        power = power.add(w);
     }
-    total
+    (total, power)
 }
 
 /// Where one ice particle was last measured against the structure, and how far it may move
@@ -217,6 +267,8 @@ pub struct StructureContact {
     pub evaluated: usize,
     /// Blocks skipped whole at the last step.
     pub blocks_skipped: usize,
+    /// What friction and the rebound limit dissipated at the last step.
+    pub power: HullPower,
 }
 
 impl StructureContact {
@@ -226,6 +278,7 @@ impl StructureContact {
             keys: vec![f64::NEG_INFINITY; n.div_ceil(MOTION_BLOCK)],
             evaluated: 0,
             blocks_skipped: 0,
+            power: HullPower::default(),
         }
     }
 
@@ -250,7 +303,10 @@ impl StructureContact {
             (StructureModel::Surface, Some(s)) => s,
             _ => {
                 self.evaluated = body.len();
-                return structure_ice_with(body, pos, structure, shape, origin, sliding, params);
+                let (load, power) =
+                    structure_ice_power(body, pos, structure, shape, origin, sliding, params);
+                self.power = power;
+                return load;
             }
         };
         if self.anchors.len() != body.len() {
@@ -264,6 +320,7 @@ impl StructureContact {
         let range = 2.0 * params.radius_factor * dx;
         let vi = body.lattice.volume();
         let cap = params.crushing_pressure_pa / dx;
+        let knee = WallKnee::new(c_sh, dx, range, cap);
         let exit = params.exit_speed_m_s;
         // Rounding of f32 positions (~1e-6 m), of the sums below and of the anchors' test in
         // f32 (reach − travel for reaches of tens of metres: ~4e-6 m).
@@ -278,7 +335,7 @@ impl StructureContact {
         let travel = speed * time;
         let vel = &body.v;
         let [fx, fy, fz] = body.force.split_mut();
-        let partial: Vec<([f64; 3], usize, usize)> = fx
+        let partial: Vec<([f64; 3], usize, usize, HullPower)> = fx
             .par_chunks_mut(CH)
             .zip(fy.par_chunks_mut(CH))
             .zip(fz.par_chunks_mut(CH))
@@ -287,6 +344,7 @@ impl StructureContact {
             .enumerate()
             .map(|(c, ((((fx, fy), fz), anchors), keys))| {
                 let mut load = [0.0f64; 3];
+                let mut power = HullPower::default();
                 let (mut evaluated, mut skipped) = (0, 0);
                 let r = c * CH..c * CH + fx.len();
                 let (px, py, pz) = (&pos[0][r.clone()], &pos[1][r.clone()], &pos[2][r]);
@@ -357,8 +415,12 @@ impl StructureContact {
                         }
                         let wall = surface_wall_force(c_sh, dx, range, d);
                         let other = DVec3::new(fx[l] as f64, fy[l] as f64, fz[l] as f64);
-                        let f = n * exit_limited(wall, n, i, other, vel, sliding, rho, exit);
-                        let f = cap_and_friction(f, i, vel, sliding, cap, mu, rho);
+                        let (held, vn) = exit_limited(wall, n, i, other, vel, sliding, rho, exit);
+                        let (f, friction) =
+                            cap_and_friction(n * held, i, vel, sliding, cap, mu, rho);
+                        power.rebound_w += rebound_power(wall, held, vn, cap) * vi;
+                        power.crushing_w += crushing_power(&knee, d, vn) * vi;
+                        power.friction_w += friction * vi;
                         apply_wall_force(f, vi, [&mut fx[l], &mut fy[l], &mut fz[l]], &mut load);
                     }
                     // The block's key: the least room any of its particles has left, in the
@@ -383,17 +445,19 @@ impl StructureContact {
                         *key = room + m - BLOCK_MARGIN;
                     }
                 }
-                (load, evaluated, skipped)
+                (load, evaluated, skipped, power)
             })
             .collect();
         let mut total = [0.0f64; 3];
         (self.evaluated, self.blocks_skipped) = (0, 0);
-        for (p, e, b) in partial {
+        self.power = HullPower::default();
+        for (p, e, b, w) in partial {
             for k in 0..3 {
                 total[k] += p[k];
             }
             self.evaluated += e;
             self.blocks_skipped += b;
+            self.power = self.power.add(w);
         }
         total
     }
@@ -404,6 +468,8 @@ impl StructureContact {
 /// than `exit` (m/s, [`ContactParams::exit_speed_m_s`]) along `n`, counting the force density
 /// `other` it already has (bonds, gravity, buoyancy). Approaching, or held against the hull
 /// by the ice behind it, it meets the full force; what the limit removes is the rebound.
+/// Returns the limited force density and the particle's normal speed relative to the
+/// structure (positive receding).
 #[allow(clippy::too_many_arguments)]
 #[inline]
 fn exit_limited(
@@ -415,10 +481,32 @@ fn exit_limited(
     sliding: Sliding,
     rho: f64,
     exit: f64,
-) -> f64 {
+) -> (f64, f64) {
     let v = DVec3::new(vel[0][i] as f64, vel[1][i] as f64, vel[2][i] as f64) - sliding.velocity;
-    let room = rho * (exit - v.dot(n)) / sliding.dt - other.dot(n);
-    wall.min(room.max(0.0))
+    let vn = v.dot(n);
+    let room = rho * (exit - vn) / sliding.dt - other.dot(n);
+    (wall.min(room.max(0.0)), vn)
+}
+
+/// Power density of crushing a particle at signed distance `d` moving at normal speed `vn`
+/// (positive receding): past the knee the wall force is constant at `top`, and its work on a
+/// particle moving in, top·(−vn), is not stored.
+#[inline]
+fn crushing_power(knee: &WallKnee, d: f64, vn: f64) -> f64 {
+    if d < knee.knee {
+        -knee.top * vn
+    } else {
+        0.0
+    }
+}
+
+/// Power density the rebound limit takes from a particle: the (capped) wall force `wall` has a
+/// potential, the force `held` it was limited to does not; the difference, times the normal
+/// speed `vn` relative to the structure, is the work withheld per unit time and volume.
+#[inline]
+fn rebound_power(wall: f64, held: f64, vn: f64, cap: f64) -> f64 {
+    let capped = |f: f64| if cap > 0.0 { f.min(cap) } else { f };
+    (capped(wall) - capped(held)) * vn
 }
 
 /// Adds the wall force density `f` to one ice particle's force and −f·V_i to the load (Eq. 11).
@@ -435,7 +523,8 @@ fn apply_wall_force(f: DVec3, vi: f64, force: [&mut Real; 3], load: &mut [f64; 3
 }
 
 /// The crushing cap (force density at most `cap`, 0 = none) and Coulomb friction μ against
-/// the structure's sliding, applied to the wall force density `f` on ice particle `i`.
+/// the structure's sliding, applied to the wall force density `f` on ice particle `i`; returns
+/// the force density and the power density friction dissipates, |f_t| |v_t| (W/m³).
 #[inline]
 fn cap_and_friction(
     mut f: DVec3,
@@ -445,7 +534,8 @@ fn cap_and_friction(
     cap: f64,
     mu: f64,
     rho: f64,
-) -> DVec3 {
+) -> (DVec3, f64) {
+    let mut dissipated = 0.0;
     if cap > 0.0 {
         let m = f.length();
         if m > cap {
@@ -461,7 +551,102 @@ fn cap_and_friction(
         if vtn > 0.0 {
             let ft = (mu * fnorm).min(rho * vtn / sliding.dt);
             f -= vt * (ft / vtn);
+            dissipated = ft * vtn;
         }
     }
-    f
+    (f, dissipated)
+}
+
+/// Where the exact surface's wall force stops growing as a particle is pushed in: the
+/// distance `knee` below which it is constant at `top`, the crushing cap `cap` (force density,
+/// 0 = none) where the wall reaches it, or else the surface itself (d = 0, inside which the
+/// force stays at its d = 0 value).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WallKnee {
+    pub knee: f64,
+    pub top: f64,
+}
+
+impl WallKnee {
+    pub fn new(c_sh: f64, dx: f64, range: f64, cap: f64) -> Self {
+        let wall0 = surface_wall_force(c_sh, dx, range, 0.0);
+        if !(cap > 0.0 && wall0 > cap) {
+            return WallKnee {
+                knee: 0.0,
+                top: wall0,
+            };
+        }
+        // The wall force decreases with d: bisect for wall(d) = cap.
+        let (mut lo, mut hi) = (0.0, range);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if surface_wall_force(c_sh, dx, range, mid) > cap {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        WallKnee {
+            knee: 0.5 * (lo + hi),
+            top: cap,
+        }
+    }
+}
+
+/// Elastic potential per unit volume (J/m³) of the exact surface's wall force at signed
+/// distance `d`: φ(d) = ∫_max(d, knee)^R wall(s) ds ([`WallKnee`]). Beyond the knee the force
+/// no longer grows with depth: pushing a particle further is crushing it against the
+/// structure (at p_c with the cap), tallied as work ([`HullPower::crushing_w`]), not stored.
+pub fn surface_wall_potential(c_sh: f64, dx: f64, range: f64, knee: &WallKnee, d: f64) -> f64 {
+    if d >= range {
+        return 0.0;
+    }
+    let k = c_sh * dx * 2.0 * std::f64::consts::PI;
+    let (r, s) = (range, d.max(knee.knee));
+    k * (r * r * r / 12.0 - r * r * s / 6.0 + s * s * s / 6.0 - s.powi(4) / (12.0 * r))
+}
+
+/// Elastic energy the exact-surface contact holds (J): Σ φ(d_i) V_i over the ice particles
+/// within its range ([`surface_wall_potential`]), at the current positions `pos` and the
+/// structure's `origin`. Crushing, friction and the rebound limit are work, not potential
+/// ([`HullPower`]). None for the surface-particle wall, whose force is not a gradient.
+pub fn structure_contact_energy(
+    body: &PdBody,
+    pos: &[Vec<Real>; 3],
+    structure: &StructureParticles,
+    shape: Option<&crate::bodies::Shape>,
+    origin: DVec3,
+    params: &ContactParams,
+) -> Option<f64> {
+    use crate::bodies::Geometry;
+    let shape = match (params.structure_model, shape) {
+        (StructureModel::Surface, Some(s)) => s,
+        _ => return None,
+    };
+    let dx = body.lattice.dx;
+    let c_sh = params.stiffness_factor * body.micro_modulus;
+    let range = 2.0 * params.radius_factor * dx;
+    let knee = WallKnee::new(c_sh, dx, range, params.crushing_pressure_pa / dx);
+    let grid = &structure.grid;
+    const CH: usize = 4096;
+    let parts: Vec<f64> = (0..body.len().div_ceil(CH))
+        .into_par_iter()
+        .map(|c| {
+            let mut u = 0.0;
+            for i in c * CH..((c + 1) * CH).min(body.len()) {
+                let p = [
+                    pos[0][i] as f64 - origin.x,
+                    pos[1][i] as f64 - origin.y,
+                    pos[2][i] as f64 - origin.z,
+                ];
+                if !grid.near(p, range) || !structure.occupied[grid.cell_of(p)] {
+                    continue;
+                }
+                let (d, _) = shape.distance_and_normal(DVec3::from_array(p));
+                u += surface_wall_potential(c_sh, dx, range, &knee, d);
+            }
+            u
+        })
+        .collect();
+    Some(parts.iter().sum::<f64>() * body.lattice.volume())
 }

@@ -65,6 +65,57 @@ pub struct Simulation {
     /// ([`PdBody::broken_bond_energy`]); NaN after a resume from a checkpoint of format 1,
     /// which did not carry it.
     pub fracture_j: f64,
+    /// Energy the non-conservative forces took from the ice so far, tallied each step; NaN
+    /// after a resume from a checkpoint of format 1 or 2, which did not carry it.
+    pub dissipated: Dissipated,
+}
+
+/// Energy the forces without a potential took from the ice since the start of the run (J,
+/// positive when dissipated): each step's power at the velocities the forces were computed
+/// from, times the step ([`forces::WaterPower`], [`contact::HullPower`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct Dissipated {
+    /// Quadratic water drag on broken ice (`water.drag_coefficient`).
+    pub water_drag_j: f64,
+    /// Linear water damping (`water.damping_per_s`).
+    pub water_damping_j: f64,
+    /// Crushing ice against the structure: pushing it past the knee of the wall force, at the
+    /// crushing cap (`contact.crushing_pressure_pa`) or inside the surface
+    /// ([`contact::HullPower::crushing_w`]).
+    pub hull_crushing_j: f64,
+    /// Coulomb friction at the structure (`contact.friction`).
+    pub hull_friction_j: f64,
+    /// The structure's rebound limit (`contact.exit_speed_m_s`).
+    pub hull_rebound_j: f64,
+}
+
+impl Dissipated {
+    const UNKNOWN: Dissipated = Dissipated {
+        water_drag_j: f64::NAN,
+        water_damping_j: f64::NAN,
+        hull_crushing_j: f64::NAN,
+        hull_friction_j: f64::NAN,
+        hull_rebound_j: f64::NAN,
+    };
+
+    /// The sum of the five.
+    pub fn total_j(&self) -> f64 {
+        self.water_drag_j
+            + self.water_damping_j
+            + self.hull_crushing_j
+            + self.hull_friction_j
+            + self.hull_rebound_j
+    }
+
+    fn fields_mut(&mut self) -> [&mut f64; 5] {
+        [
+            &mut self.water_drag_j,
+            &mut self.water_damping_j,
+            &mut self.hull_crushing_j,
+            &mut self.hull_friction_j,
+            &mut self.hull_rebound_j,
+        ]
+    }
 }
 
 /// Where the work of the structure on the ice went (J), from the start of the run
@@ -83,12 +134,22 @@ pub struct EnergyBudget {
     /// Potential energy of gravity and buoyancy relative to the start
     /// ([`forces::water_potential_energy`]).
     pub water_potential_j: f64,
-    /// The rest, W − K − U_bonds − E_fracture − U_water: dissipated by water drag, damping, hull
-    /// friction, the crushing cap and the hull's rebound limit, held by the contacts, and the
-    /// jumps of the water's law (fragments leaving the hydrostatic sheet), and the integration
-    /// error. A few per cent of W when every force is conservative (Eq. 9, the exact-surface
-    /// hull without its rebound limit, no drag, friction or cap; `tests/energy_budget.rs`);
-    /// negative where a force makes energy (the surface-particle hull).
+    /// Elastic energy the structure–ice contact holds now, the potential of its wall force up
+    /// to the knee where crushing begins ([`contact::structure_contact_energy`]). None for the
+    /// surface-particle wall.
+    pub structure_contact_j: Option<f64>,
+    /// What water drag and damping, crushing, hull friction and the rebound limit took
+    /// ([`Dissipated`]);
+    /// None when not known (a run resumed from a checkpoint of format 1 or 2).
+    #[serde(flatten)]
+    pub dissipated: Option<Dissipated>,
+    /// The rest, W − K − U_bonds − E_fracture − U_water − U_contact − dissipated: the energy
+    /// the ice–ice contacts hold, the jumps of the water's law (fragments leaving the
+    /// hydrostatic sheet), what the surface-particle hull makes (its force is not a gradient,
+    /// and its contact energy is not counted) and the integration error. A few per cent of W
+    /// on a cylinder breaking a sheet, with every force conservative and with drag, damping,
+    /// friction, the cap and the rebound limit on (`tests/energy_budget.rs`). None when a term
+    /// is not known.
     pub remainder_j: Option<f64>,
 }
 
@@ -327,6 +388,7 @@ impl Simulation {
             water_faces,
             kick_pending: false,
             fracture_j: 0.0,
+            dissipated: Dissipated::default(),
         })
     }
 
@@ -459,7 +521,7 @@ impl Simulation {
         if let Some(e) = &mut self.exposure {
             e.update(&self.ice);
         }
-        forces::add_water_forces(
+        let water = forces::add_water_forces(
             &mut self.ice,
             &self.xref[2],
             &self.scenario.water,
@@ -469,6 +531,13 @@ impl Simulation {
         );
         let t3 = Instant::now();
         let (t4, t5) = self.contact_forces();
+        let hull = self.structure_contact.power;
+        let d = &mut self.dissipated;
+        d.water_drag_j += water.drag_w * dt;
+        d.water_damping_j += water.damping_w * dt;
+        d.hull_crushing_j += hull.crushing_w * dt;
+        d.hull_friction_j += hull.friction_w * dt;
+        d.hull_rebound_j += hull.rebound_w * dt;
         self.kick_pending = true;
         let tm = &mut self.timings;
         tm.integrate_s += (t1 - t0).as_secs_f64();
@@ -505,14 +574,33 @@ impl Simulation {
             self.water_faces.as_ref(),
         );
         let fracture_j = self.fracture_j.is_finite().then_some(self.fracture_j);
+        let d = self.dissipated;
+        let dissipated = d.total_j().is_finite().then_some(d);
+        let structure_contact_j = contact::structure_contact_energy(
+            &self.ice,
+            &self.pos,
+            &self.structure_particles,
+            Some(&self.structure.shape),
+            self.structure.origin_at(self.time),
+            &self.scenario.contact,
+        );
         EnergyBudget {
             structure_work_j,
             kinetic_j,
             bond_elastic_j,
             fracture_j,
             water_potential_j,
-            remainder_j: fracture_j
-                .map(|f| structure_work_j - kinetic_j - bond_elastic_j - f - water_potential_j),
+            structure_contact_j,
+            dissipated,
+            remainder_j: fracture_j.zip(dissipated).map(|(f, d)| {
+                structure_work_j
+                    - kinetic_j
+                    - bond_elastic_j
+                    - f
+                    - water_potential_j
+                    - structure_contact_j.unwrap_or(0.0)
+                    - d.total_j()
+            }),
         }
     }
 

@@ -169,7 +169,13 @@ pub(super) fn write_checkpoint(
         sim.ice_contact.write_state(e)?;
         st.write(e)?;
         // Format 2.
-        e.f64(sim.fracture_j)
+        e.f64(sim.fracture_j)?;
+        // Format 3.
+        let mut d = sim.dissipated;
+        for v in d.fields_mut() {
+            e.f64(*v)?;
+        }
+        Ok(())
     })?;
     Ok(n)
 }
@@ -268,6 +274,12 @@ pub(super) fn read_checkpoint(dir: &Path, sim: &mut Simulation) -> Result<LoopSt
         } else {
             f64::NAN
         };
+        sim.dissipated = Dissipated::UNKNOWN;
+        if header.version >= 3 {
+            for v in sim.dissipated.fields_mut() {
+                *v = d.f64()?;
+            }
+        }
         Ok(st)
     })?;
     // Current positions are derived state: x + u, exactly as `step` computes them.
