@@ -569,6 +569,7 @@ fn written_files(run: &icepd::scenario::RunConfig) -> String {
         "run.json",
         "ice_load.csv",
         "fragments.csv",
+        "energy.csv",
         "plots/",
     ];
     if run.images {

@@ -424,6 +424,22 @@ fn sigterm_and_sigint_checkpoint_and_resume_writes_an_identical_csv() {
     std::fs::write(d.join("s.toml"), coarse(0.3, "")).unwrap();
     let (code, _, err) = icepd(&["run", "s.toml", "--out", "whole"], &d);
     assert_eq!(code, 0, "{err}");
+    // The energy budget's history ends where summary.json's budget is, and is drawn.
+    let energy = std::fs::read_to_string(d.join("whole/energy.csv")).unwrap();
+    let last: Vec<f64> = energy
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .map(|c| c.parse().unwrap())
+        .collect();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("whole/summary.json")).unwrap())
+            .unwrap();
+    assert!(energy.lines().count() > 2 && last.len() == 14, "{energy}");
+    let work = summary["energy"]["structure_work_j"].as_f64().unwrap();
+    assert!((last[2] / work - 1.0).abs() < 1e-12, "{energy}");
+    assert!(d.join("whole/plots/energy.png").is_file());
 
     let (code, err) = run_and_signal(&d, &["run", "s.toml", "--out", "o"], 5, "-TERM");
     assert_eq!(code, 130, "{err}");

@@ -115,6 +115,12 @@ fn interrupted_and_resumed_run_writes_identical_output() {
             .open(parts.join("ice_load.csv"))
             .unwrap();
         f.write_all(b"9,9,9,9,9,9,9\n1.5,2").unwrap();
+        // energy.csv is cut by the steps its rows carry: one past the checkpoint, then a torn one.
+        let mut e = std::fs::OpenOptions::new()
+            .append(true)
+            .open(parts.join("energy.csv"))
+            .unwrap();
+        e.write_all(b"0.5,130,1,1,1,1,1,1,1,1,1,1,1,1\n0.6,1").unwrap();
     }
     let RunOutcome::Interrupted { step, .. } = run_until(&s, &parts, Some(250), true) else {
         panic!("the resumed run stops on request");
@@ -126,6 +132,7 @@ fn interrupted_and_resumed_run_writes_identical_output() {
     for f in [
         "ice_load.csv",
         "fragments.csv",
+        "energy.csv",
         "vtk/ice.pvd",
         "vtk/structure.pvd",
         "vtk/ice_000002.vtu",

@@ -233,3 +233,51 @@ fn structure_outline(
     upper.extend(lower);
     vec![output::Polyline::closed(upper)]
 }
+
+/// Draws `DIR/plots/energy.png` from `DIR/energy.csv`: where the structure's work has gone
+/// over the run (MJ, cumulative). Terms that stay zero (forces the scenario does not use) are
+/// left out; nothing is drawn without rows.
+pub(super) fn plot_energy(dir: &Path) -> Result<(), SimError> {
+    let csv = dir.join("energy.csv");
+    let Some(cols) = output::read_columns(&csv, ENERGY_COLUMNS) else {
+        return Ok(());
+    };
+    let ts = &cols[0];
+    if ts.len() < 2 {
+        return Ok(());
+    }
+    let label = |name: &'static str| match name {
+        "structure_work_j" => "structure's work W",
+        "kinetic_j" => "kinetic",
+        "bond_elastic_j" => "bonds",
+        "fracture_j" => "fracture",
+        "water_potential_j" => "gravity and buoyancy",
+        "structure_contact_j" => "hull contact",
+        "water_drag_j" => "water drag",
+        "water_damping_j" => "water damping",
+        "hull_crushing_j" => "crushing",
+        "hull_friction_j" => "hull friction",
+        "hull_rebound_j" => "rebound limit",
+        "remainder_j" => "rest",
+        other => other,
+    };
+    let series = ENERGY_COLUMNS
+        .iter()
+        .zip(&cols)
+        .skip(2)
+        .filter(|(_, v)| v.iter().any(|x| *x != 0.0 && x.is_finite()))
+        .map(|(name, v)| {
+            output::Series::new(label(name), ts.clone(), v.iter().map(|x| x / 1e6).collect())
+        })
+        .collect();
+    let plot = output::LinePlot {
+        title: "Where the structure's work went".into(),
+        x_label: "time (s)".into(),
+        y_label: "energy since the start (MJ)".into(),
+        series,
+        ..Default::default()
+    };
+    std::fs::create_dir_all(dir.join("plots"))?;
+    output::line_plot_png(dir.join("plots").join("energy.png"), &plot)?;
+    Ok(())
+}

@@ -110,6 +110,65 @@ const LOAD_COLUMNS: [&str; 7] = [
     "broken_bonds",
 ];
 
+/// Columns of `energy.csv`: the energy budget ([`EnergyBudget`]) at each log line; NaN where a
+/// term is not known (a run resumed from an older checkpoint).
+pub const ENERGY_COLUMNS: [&str; 14] = [
+    "t_s",
+    "step",
+    "structure_work_j",
+    "kinetic_j",
+    "bond_elastic_j",
+    "fracture_j",
+    "water_potential_j",
+    "structure_contact_j",
+    "water_drag_j",
+    "water_damping_j",
+    "hull_crushing_j",
+    "hull_friction_j",
+    "hull_rebound_j",
+    "remainder_j",
+];
+
+/// One row of `energy.csv`.
+fn energy_row(time: f64, step: u64, e: &EnergyBudget) -> [f64; 14] {
+    let d = e.dissipated.unwrap_or(Dissipated::UNKNOWN);
+    let known = |x: Option<f64>| x.unwrap_or(f64::NAN);
+    [
+        time,
+        step as f64,
+        e.structure_work_j,
+        e.kinetic_j,
+        e.bond_elastic_j,
+        known(e.fracture_j),
+        e.water_potential_j,
+        known(e.structure_contact_j),
+        d.water_drag_j,
+        d.water_damping_j,
+        d.hull_crushing_j,
+        d.hull_friction_j,
+        d.hull_rebound_j,
+        known(e.remainder_j),
+    ]
+}
+
+/// `energy.csv` of a run resumed at `step`: its rows up to that step kept, the rest cut off
+/// (the rows are written at log lines, so their count follows from the steps they carry). A
+/// run begun by a version that did not write the file starts one.
+fn resume_energy_csv(path: PathBuf, step: u64) -> Result<CsvWriter, SimError> {
+    if !path.is_file() {
+        return Ok(CsvWriter::create(path, &ENERGY_COLUMNS)?);
+    }
+    let rows = output::read_columns(&path, ["step"])
+        .map(|[steps]| steps.iter().take_while(|s| **s <= step as f64).count())
+        .unwrap_or(0);
+    Ok(CsvWriter::resume(
+        path,
+        &ENERGY_COLUMNS,
+        rows as u64,
+        FloatFormat::default(),
+    )?)
+}
+
 /// Columns of `fragments.csv`.
 const FRAGMENT_COLUMNS: [&str; 8] = [
     "t_s",
@@ -260,7 +319,8 @@ pub fn run(
 }
 
 /// Runs (or with `opts.resume` continues) a scenario and writes its results into `dir`:
-/// `ice_load.csv`, `summary.json`, `fragments.csv`, `plots/ice_load.png`,
+/// `ice_load.csv`, `summary.json`, `fragments.csv`, `energy.csv`, `plots/ice_load.png`,
+/// `plots/energy.png`,
 /// `images/damage_{top,side}_t*.png`, `vtk/ice.pvd`, `vtk/structure.pvd`,
 /// `scenario.resolved.toml`, `run.json`, and while it runs `checkpoint.bin`.
 ///
@@ -283,69 +343,77 @@ pub fn run_with(
     let run = sim.scenario.run.clone();
     let vtk_dir = dir.join("vtk");
     let ckpt_path = dir.join(CHECKPOINT_FILE);
-    let (mut st, mut csv, mut frag_csv, mut pvd_ice, mut pvd_str, previous) = if opts.resume {
-        if !ckpt_path.is_file() {
-            return Err(SimError::Input(format!(
-                "{}: no checkpoint to resume from",
-                ckpt_path.display()
-            )));
-        }
-        let st = read_checkpoint(dir, &mut sim)?;
-        let csv = CsvWriter::resume(
-            dir.join("ice_load.csv"),
-            &LOAD_COLUMNS,
-            st.load_rows,
-            FloatFormat::default(),
-        )?;
-        let frag = CsvWriter::resume(
-            dir.join("fragments.csv"),
-            &FRAGMENT_COLUMNS,
-            st.fragment_rows,
-            FloatFormat::default(),
-        )?;
-        let pi = if run.vtk {
-            Some(PvdWriter::resume(&vtk_dir, "ice", st.pvd_ice.clone())?)
-        } else {
-            None
-        };
-        let ps = if run.vtk {
-            Some(PvdWriter::resume(
-                &vtk_dir,
-                "structure",
-                st.pvd_structure.clone(),
-            )?)
-        } else {
-            None
-        };
-        (st, csv, frag, pi, ps, RunRecord::read(dir))
-    } else {
-        // A fresh run (possibly over an old one with --overwrite): an old checkpoint or summary
-        // would describe another run.
-        for stale in [CHECKPOINT_FILE, "summary.json"] {
-            match std::fs::remove_file(dir.join(stale)) {
-                Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(e.into()),
-                _ => {}
+    let energy_path = dir.join("energy.csv");
+    let (mut st, mut csv, mut frag_csv, mut energy_csv, mut pvd_ice, mut pvd_str, previous) =
+        if opts.resume {
+            if !ckpt_path.is_file() {
+                return Err(SimError::Input(format!(
+                    "{}: no checkpoint to resume from",
+                    ckpt_path.display()
+                )));
             }
-        }
-        let pi = if run.vtk {
-            Some(PvdWriter::create(&vtk_dir, "ice")?)
+            let st = read_checkpoint(dir, &mut sim)?;
+            let csv = CsvWriter::resume(
+                dir.join("ice_load.csv"),
+                &LOAD_COLUMNS,
+                st.load_rows,
+                FloatFormat::default(),
+            )?;
+            let frag = CsvWriter::resume(
+                dir.join("fragments.csv"),
+                &FRAGMENT_COLUMNS,
+                st.fragment_rows,
+                FloatFormat::default(),
+            )?;
+            let pi = if run.vtk {
+                Some(PvdWriter::resume(&vtk_dir, "ice", st.pvd_ice.clone())?)
+            } else {
+                None
+            };
+            let ps = if run.vtk {
+                Some(PvdWriter::resume(
+                    &vtk_dir,
+                    "structure",
+                    st.pvd_structure.clone(),
+                )?)
+            } else {
+                None
+            };
+            let energy = resume_energy_csv(energy_path, sim.step)?;
+            (st, csv, frag, energy, pi, ps, RunRecord::read(dir))
         } else {
-            None
+            // A fresh run (possibly over an old one with --overwrite): an old checkpoint or summary
+            // would describe another run.
+            for stale in [CHECKPOINT_FILE, "summary.json"] {
+                match std::fs::remove_file(dir.join(stale)) {
+                    Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(e.into()),
+                    _ => {}
+                }
+            }
+            let pi = if run.vtk {
+                Some(PvdWriter::create(&vtk_dir, "ice")?)
+            } else {
+                None
+            };
+            let ps = if run.vtk {
+                Some(PvdWriter::create(&vtk_dir, "structure")?)
+            } else {
+                None
+            };
+            (
+                LoopState::new(&run),
+                CsvWriter::create(dir.join("ice_load.csv"), &LOAD_COLUMNS)?,
+                CsvWriter::create(dir.join("fragments.csv"), &FRAGMENT_COLUMNS)?,
+                CsvWriter::create(&energy_path, &ENERGY_COLUMNS)?,
+                pi,
+                ps,
+                None,
+            )
         };
-        let ps = if run.vtk {
-            Some(PvdWriter::create(&vtk_dir, "structure")?)
-        } else {
-            None
-        };
-        (
-            LoopState::new(&run),
-            CsvWriter::create(dir.join("ice_load.csv"), &LOAD_COLUMNS)?,
-            CsvWriter::create(dir.join("fragments.csv"), &FRAGMENT_COLUMNS)?,
-            pi,
-            ps,
-            None,
-        )
-    };
+    if !opts.resume {
+        // The budget's first row: the state it is measured from.
+        energy_csv.write_row(&energy_row(sim.time, sim.step, &sim.energy_budget(0.0)))?;
+    }
     output::write_atomic(
         dir.join("scenario.resolved.toml"),
         sim.scenario.resolved_toml().as_bytes(),
@@ -421,6 +489,7 @@ pub fn run_with(
                 // Rows and frames must be on disk before the checkpoint that counts them.
                 csv.sync()?;
                 frag_csv.sync()?;
+                energy_csv.sync()?;
                 write_checkpoint(dir, &sim, &saved)?;
                 checkpoint_step = Some(sim.step);
                 last_checkpoint = Instant::now();
@@ -483,6 +552,8 @@ pub fn run_with(
                 st.acc_n = 0;
             }
             if let (true, Some(h)) = (log_due, health) {
+                let energy = sim.energy_budget(st.work_in);
+                energy_csv.write_row(&energy_row(sim.time, sim.step, &energy))?;
                 progress(&RunProgress {
                     kinetic_j: h.kinetic_j,
                     max_speed_m_per_s: h.max_speed,
@@ -502,7 +573,7 @@ pub fn run_with(
                     ice_contact_candidates: sim.ice_contact.candidates(),
                     ice_contact_rebuilds: sim.ice_contact.rebuilds,
                     structure_candidates: sim.structure_contact.evaluated,
-                    energy: sim.energy_budget(st.work_in),
+                    energy,
                 });
                 last_report = (Instant::now(), sim.step);
             }
@@ -537,8 +608,10 @@ pub fn run_with(
         Ok(None) => {
             csv.finish()?;
             frag_csv.finish()?;
+            energy_csv.finish()?;
             let summary = finish_summary(&sim, &res, &st, wall, t0);
             plot_loads(dir, &st.ts, &st.fx, &st.fy, &st.fz)?;
+            plot_energy(dir)?;
             let json = serde_json::to_string_pretty(&summary).expect("summary serialises");
             output::write_atomic(dir.join("summary.json"), json.as_bytes())?;
             // The results are final; the checkpoint is as large as the state, so it goes.
