@@ -120,7 +120,8 @@ fn interrupted_and_resumed_run_writes_identical_output() {
             .append(true)
             .open(parts.join("energy.csv"))
             .unwrap();
-        e.write_all(b"0.5,130,1,1,1,1,1,1,1,1,1,1,1,1\n0.6,1").unwrap();
+        e.write_all(b"0.5,130,1,1,1,1,1,1,1,1,1,1,1,1\n0.6,1")
+            .unwrap();
     }
     let RunOutcome::Interrupted { step, .. } = run_until(&s, &parts, Some(250), true) else {
         panic!("the resumed run stops on request");
