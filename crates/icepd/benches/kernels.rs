@@ -8,7 +8,11 @@
 //!   uniform factors (`PdBody::set_uniform_bond_factors`);
 //! - `ship/contact`: structure–ice and ice–ice contact with the paper's 5.1 bow pressed 0.2 m
 //!   into the sheet;
-//! - `ship/step`: a full ship step of that case (bonds, contact, buoyancy, integration).
+//! - `ship/step`: a full ship step of that case (bonds, contact, buoyancy, integration);
+//! - `ship/contact_full_model`: the contact of `icepd-5.1-level-ice.toml` (crushing cap,
+//!   friction) at the same place;
+//! - `water/forces_with_drag`: gravity, Eq. 9's buoyancy and the quadratic drag on the plate's
+//!   192,000 particles, every one moving and exposed (the drag's worst case).
 //!
 //!     cargo bench -p icepd --bench kernels
 //!
@@ -75,8 +79,11 @@ fn plate(c: &mut Criterion) {
 /// The paper's 5.1 case with the bow pressed 0.2 m into the sheet (as `icepd bench --case
 /// ship`).
 fn bow_in_sheet() -> Simulation {
-    let mut s = Scenario::from_toml(include_str!("../../../scenarios/paper-5.1-level-ice.toml"))
-        .expect("the shipped 5.1 scenario parses");
+    bow_in_sheet_of(include_str!("../../../scenarios/paper-5.1-level-ice.toml"))
+}
+
+fn bow_in_sheet_of(toml: &str) -> Simulation {
+    let mut s = Scenario::from_toml(toml).expect("the shipped 5.1 scenario parses");
     s.run.snapshot_interval_s = 0.0;
     let mut sim = Simulation::new(&s).expect("the shipped 5.1 scenario builds");
     let range = 2.0 * s.contact.radius_factor * sim.ice.lattice.dx;
@@ -90,8 +97,43 @@ fn ship(c: &mut Criterion) {
     g.sample_size(20).measurement_time(Duration::from_secs(5));
     g.bench_function("contact", |b| b.iter(|| black_box(sim.contact_forces())));
     g.bench_function("step", |b| b.iter(|| black_box(sim.step())));
+    let mut full = bow_in_sheet_of(include_str!("../../../scenarios/icepd-5.1-level-ice.toml"));
+    g.bench_function("contact_full_model", |b| {
+        b.iter(|| black_box(full.contact_forces()))
+    });
     g.finish();
 }
 
-criterion_group!(benches, plate, ship);
+fn water(c: &mut Criterion) {
+    let (mut body, _, dt) = paper_plate();
+    let n = body.len();
+    let z_ref: Vec<Real> = (0..n)
+        .map(|i| (body.lattice.position(i)[2] - 0.4) as Real)
+        .collect();
+    for i in 0..n {
+        body.v[0][i] = (0.3 + 1e-3 * i as f64 % 0.1) as Real;
+    }
+    let exposed = vec![0.5 as Real; n];
+    let water = icepd::forces::Water {
+        drag_coefficient: 1.0,
+        ..Default::default()
+    };
+    let mut g = c.benchmark_group("water");
+    g.sample_size(30).measurement_time(Duration::from_secs(5));
+    g.bench_function("forces_with_drag", |b| {
+        b.iter(|| {
+            black_box(icepd::forces::add_water_forces(
+                &mut body,
+                &z_ref,
+                &water,
+                None,
+                Some(&exposed),
+                dt,
+            ))
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, plate, ship, water);
 criterion_main!(benches);
