@@ -99,7 +99,7 @@ fn par_force_chunks_sum(
     force: &mut crate::bonds::Field3,
     f: impl Fn(usize, &mut [Real], &mut [Real], &mut [Real]) -> WaterPower + Send + Sync,
 ) -> WaterPower {
-    const CH: usize = 4096;
+    const CH: usize = WATER_CHUNK;
     let [fx, fy, fz] = force.split_mut();
     let parts: Vec<WaterPower> = fz
         .par_chunks_mut(CH)
@@ -218,8 +218,10 @@ fn water_pass(
                 &vel[1][base..base + n],
                 &vel[2][base..base + n],
             );
-            // One lane of the drag; returns the power density it dissipates, k|v|².
-            let mut lane = |l: usize| -> Real {
+            // The power density each lane dissipates, k|v|², kept in a scratch row so that
+            // this loop stays as it was (vectorised) and the sum below is a second, cheap one.
+            let mut pw = [0.0 as Real; WATER_CHUNK];
+            for l in 0..n {
                 let w = ex[l];
                 let frac = ((half - (zr[l] + uz[l])) * inv_dx).clamp(0.0, 1.0);
                 let (vx, vy, vz) = (vx[l], vy[l], vz[l]);
@@ -231,23 +233,18 @@ fn water_pass(
                 fx[l] = if dry { fx[l] } else { fx[l] - k * vx };
                 fy[l] = if dry { fy[l] } else { fy[l] - k * vy };
                 fz[l] = if dry { fz[l] } else { fz[l] - k * vz };
-                if dry {
-                    0.0
-                } else {
-                    k * speed2
-                }
-            };
-            // The power summed in DRAG_LANES independent partial sums, so that the loop
-            // stays vectorised (a single running sum would serialise it).
+                pw[l] = if dry { 0.0 } else { k * speed2 };
+            }
+            // DRAG_LANES independent partial sums: a single running sum would serialise it.
             let mut acc = [0.0 as Real; DRAG_LANES];
-            let whole = n - n % DRAG_LANES;
-            for b in (0..whole).step_by(DRAG_LANES) {
-                for (j, a) in acc.iter_mut().enumerate() {
-                    *a += lane(b + j);
+            let rows = pw[..n].chunks_exact(DRAG_LANES);
+            let tail: f64 = rows.remainder().iter().map(|&x| x as f64).sum();
+            for row in rows {
+                for (a, x) in acc.iter_mut().zip(row) {
+                    *a += x;
                 }
             }
-            let mut p: f64 = (whole..n).map(|l| lane(l) as f64).sum();
-            p += acc.iter().map(|&a| a as f64).sum::<f64>();
+            let p = tail + acc.iter().map(|&a| a as f64).sum::<f64>();
             power.drag_w = p * vol;
         }
         power
@@ -256,6 +253,9 @@ fn water_pass(
 
 /// Partial sums of the drag's power in [`water_pass`]: one vector of f32 on AVX-512.
 const DRAG_LANES: usize = 16;
+
+/// Particles per chunk of the water's pass ([`par_force_chunks_sum`]).
+const WATER_CHUNK: usize = 4096;
 
 /// [`hydrostatic_force`] of a particle with [`WaterFaces`] flags `fl`: every case computed and
 /// one selected, so that the force loop has no branch.
