@@ -131,7 +131,7 @@ impl HullPower {
     }
 }
 
-/// [`structure_ice_with`], also returning the power friction and the rebound limit
+/// [`structure_ice_with`], also returning the power crushing, friction and the rebound limit
 /// dissipated ([`HullPower`], summed in chunk order).
 pub fn structure_ice_power(
     body: &mut PdBody,
@@ -267,7 +267,7 @@ pub struct StructureContact {
     pub evaluated: usize,
     /// Blocks skipped whole at the last step.
     pub blocks_skipped: usize,
-    /// What friction and the rebound limit dissipated at the last step.
+    /// What crushing, friction and the rebound limit dissipated at the last step.
     pub power: HullPower,
 }
 
