@@ -490,13 +490,14 @@ pub fn run(a: &RunArgs) -> Result<()> {
                     .collect(),
                 };
                 tracing::info!(
-                    "    energy: structure's work {:.4e} J = kinetic {:.0}% + bonds {:.0}% + fracture {} + gravity and buoyancy {:.0}% + hull contact {}{dissipated} + rest {}",
+                    "    energy: structure's work {:.4e} J = kinetic {:.0}% + bonds {:.0}% + fracture {} + gravity and buoyancy {:.0}% + hull contact {} + ice-ice contact {:.0}%{dissipated} + rest {}",
                     e.structure_work_j,
                     pc(e.kinetic_j),
                     pc(e.bond_elastic_j),
                     opt(e.fracture_j),
                     pc(e.water_potential_j),
                     opt(e.structure_contact_j),
+                    pc(e.ice_contact_j),
                     opt(e.remainder_j)
                 );
             }

@@ -269,3 +269,58 @@ fn wall_potential_is_the_integral_of_the_wall_force_up_to_the_knee() {
         }
     }
 }
+
+/// −∇ of `contact::ice_contact_energy` is the ice–ice contact force `IceContact::apply` gives
+/// (force density × V), on a sheet the cylinder has broken: at the particles with the largest
+/// contact forces, by central differences in each direction.
+#[test]
+fn ice_contact_energy_is_the_potential_of_the_ice_contact_force() {
+    use icepd::contact::{ice_contact_energy, IceContact};
+    let s = cylinder("[contact]\nexit_speed_m_s = 1000.0\n", "");
+    let (mut sim, b) = run_budget(&s);
+    assert!(b.ice_contact_j > 0.0, "{b:?}");
+    let params = s.contact.clone();
+    // The list-based contact alone (the AVX-512 kernel would take the nearest neighbours).
+    sim.ice.set_kernel_contact(None);
+    let n = sim.ice.len();
+    for k in 0..3 {
+        sim.ice.force[k].iter_mut().for_each(|f| *f = 0.0);
+    }
+    IceContact::new(n).apply(&mut sim.ice, &sim.pos, &params, None);
+    let v = sim.ice.lattice.volume();
+    let force = |i: usize| [0, 1, 2].map(|k| sim.ice.force[k][i] as f64 * v);
+    let mut touched: Vec<(f64, usize)> = (0..n)
+        .map(|i| {
+            let f = force(i);
+            ((f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt(), i)
+        })
+        .filter(|(f, _)| *f > 0.0)
+        .collect();
+    eprintln!(
+        "{} particles in contact, U = {} J",
+        touched.len(),
+        b.ice_contact_j
+    );
+    assert!(touched.len() >= 2, "{} particles in contact", touched.len());
+    touched.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let h = 2e-5;
+    for &(fmax, i) in touched.iter().take(5) {
+        let f = force(i);
+        for (k, &fk) in f.iter().enumerate() {
+            let x0 = sim.pos[k][i];
+            let mut at = |x: f64| {
+                sim.pos[k][i] = x as Real;
+                ice_contact_energy(&sim.ice, &sim.pos, &params)
+            };
+            let (xp, xm) = (x0 as f64 + h, x0 as f64 - h);
+            let (ep, em) = (at(xp), at(xm));
+            sim.pos[k][i] = x0;
+            let (xp, xm) = ((xp as Real) as f64, (xm as Real) as f64);
+            let grad = -(ep - em) / (xp - xm);
+            assert!(
+                (grad - fk).abs() < 2e-3 * fmax,
+                "particle {i}, axis {k}: −dU/dx = {grad} N, contact force {fk} N (|F| {fmax} N)"
+            );
+        }
+    }
+}

@@ -120,7 +120,7 @@ fn interrupted_and_resumed_run_writes_identical_output() {
             .append(true)
             .open(parts.join("energy.csv"))
             .unwrap();
-        e.write_all(b"0.5,130,1,1,1,1,1,1,1,1,1,1,1,1\n0.6,1")
+        e.write_all(b"0.5,130,1,1,1,1,1,1,1,1,1,1,1,1,1\n0.6,1")
             .unwrap();
     }
     let RunOutcome::Interrupted { step, .. } = run_until(&s, &parts, Some(250), true) else {
@@ -400,9 +400,88 @@ fn older_checkpoints_resume_with_what_they_lacked_unknown() {
             resumed.energy.structure_contact_j,
             full.energy.structure_contact_j
         );
+        assert_eq!(resumed.energy.ice_contact_j, full.energy.ice_contact_j);
         assert_eq!(
             resumed.energy.structure_work_j,
             full.energy.structure_work_j
         );
     }
+}
+
+/// The rows of a CSV as named cells.
+fn csv_rows(p: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = String::from_utf8(read(p)).unwrap();
+    let mut lines = text.lines();
+    let head = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|c| c.parse().unwrap()).collect())
+        .collect();
+    (head, rows)
+}
+
+/// A run begun by a version whose `energy.csv` lacked a term (here the ice–ice contact
+/// energy, added in session 23) resumes: the file is rewritten with today's columns, the rows
+/// before the checkpoint keep their values with the missing term NaN, and the rows after are
+/// those of an uninterrupted run.
+#[test]
+fn an_energy_csv_of_an_earlier_version_is_carried_on() {
+    let s = scenario("");
+    let whole = tempdir("csv-whole");
+    let RunOutcome::Completed(full) = run_until(&s, &whole, None, false) else {
+        panic!("completes");
+    };
+    assert!(full.energy.ice_contact_j > 0.0, "{:?}", full.energy);
+    let dir = tempdir("csv-parts");
+    let RunOutcome::Interrupted { step, .. } = run_until(&s, &dir, Some(120), false) else {
+        panic!("stops on request");
+    };
+    // energy.csv as the earlier version wrote it: without the ice_contact_j column.
+    let path = dir.join("energy.csv");
+    let (head, rows) = csv_rows(&path);
+    let drop = head.iter().position(|h| h == "ice_contact_j").unwrap();
+    let keep = |v: &[String]| -> Vec<String> {
+        v.iter()
+            .enumerate()
+            .filter(|(k, _)| *k != drop)
+            .map(|(_, c)| c.clone())
+            .collect()
+    };
+    let mut old = keep(&head).join(",") + "\n";
+    let text = String::from_utf8(read(&path)).unwrap();
+    for line in text.lines().skip(1) {
+        let cells: Vec<String> = line.split(',').map(String::from).collect();
+        old += &(keep(&cells).join(",") + "\n");
+    }
+    std::fs::write(&path, old).unwrap();
+    let RunOutcome::Completed(_) = run_until(&s, &dir, None, true) else {
+        panic!("the resumed run completes");
+    };
+    let (head2, got) = csv_rows(&path);
+    let (head1, want) = csv_rows(&whole.join("energy.csv"));
+    assert_eq!(head2, head1, "today's columns");
+    assert_eq!(got.len(), want.len());
+    let before = rows.iter().filter(|r| r[1] <= step as f64).count();
+    assert!(
+        before >= 2 && before < want.len(),
+        "{before} rows before the checkpoint"
+    );
+    for (k, (g, w)) in got.iter().zip(&want).enumerate() {
+        for (c, (a, b)) in g.iter().zip(w).enumerate() {
+            if c == drop && k < before {
+                assert!(
+                    a.is_nan(),
+                    "row {k}: the term the old file lacked is unknown"
+                );
+            } else {
+                assert_eq!(a.to_bits(), b.to_bits(), "row {k}, {}", head1[c]);
+            }
+        }
+    }
+    // A file that is not an energy budget at all is refused, not overwritten.
+    let dir = tempdir("csv-alien");
+    run_until(&s, &dir, Some(120), false);
+    std::fs::write(dir.join("energy.csv"), "a,b\n1,2\n").unwrap();
+    let e = resume_refused(&s, &dir);
+    assert!(e.to_string().contains("energy.csv"), "{e}");
+    assert_eq!(read(&dir.join("energy.csv")), b"a,b\n1,2\n");
 }

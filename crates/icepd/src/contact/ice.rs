@@ -561,3 +561,49 @@ impl IceContact {
         self.rebuilds += 1;
     }
 }
+
+/// Elastic energy the ice–ice contacts hold (J) at the positions `pos`: Σ over the pairs of
+/// particles closer than the range R ([`ice_ice_range`]) and not joined by an intact bond of
+/// φ(r) = c_sh V² (R − r)²/(2R), the potential of Eq. 10's force c_sh V² (1 − r/R). The same
+/// pairs as [`IceContact::apply`] and the bond kernel's nearest-neighbour contact evaluate
+/// together, found afresh on a cell grid (a function of the positions alone, so it needs no
+/// state and costs one search, ~a rebuild's, per call). Summed in fixed chunks in index order:
+/// the same bits on any number of threads. 0 when `params.ice_ice` is off.
+pub fn ice_contact_energy(body: &PdBody, pos: &[Vec<Real>; 3], params: &ContactParams) -> f64 {
+    let n = body.len();
+    if !params.ice_ice || n == 0 {
+        return 0.0;
+    }
+    let dx = body.lattice.dx;
+    let range = ice_ice_range(params, dx, body.pmb.s0_compression);
+    let v = body.lattice.volume();
+    let c_sh = params.stiffness_factor * body.micro_modulus;
+    let at = |i: usize| [pos[0][i] as f64, pos[1][i] as f64, pos[2][i] as f64];
+    let grid = rebuild_grid(pos, range);
+    const CH: usize = 4096;
+    let parts: Vec<f64> = (0..n.div_ceil(CH))
+        .into_par_iter()
+        .map(|c| {
+            let mut sum = 0.0;
+            for i in c * CH..((c + 1) * CH).min(n) {
+                let p = at(i);
+                if !p.iter().all(|x| x.is_finite()) {
+                    continue;
+                }
+                grid.for_neighbours(p, |j| {
+                    if j <= i {
+                        return;
+                    }
+                    let q = at(j);
+                    let r = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2))
+                        .sqrt();
+                    if r < range && r > 0.0 && body.bond_between(i, j) != Some(true) {
+                        sum += (range - r) * (range - r);
+                    }
+                });
+            }
+            sum
+        })
+        .collect();
+    parts.iter().sum::<f64>() * c_sh * v * v / (2.0 * range)
+}

@@ -13,7 +13,7 @@ mod ice;
 mod structure;
 
 pub use grid::CellGrid;
-pub use ice::IceContact;
+pub use ice::{ice_contact_energy, IceContact};
 pub use structure::{
     structure_contact_energy, structure_ice, structure_ice_power, structure_ice_with,
     surface_wall_force, surface_wall_potential, HullPower, Sliding, StructureContact,

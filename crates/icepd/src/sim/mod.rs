@@ -138,13 +138,16 @@ pub struct EnergyBudget {
     /// to the knee where crushing begins ([`contact::structure_contact_energy`]). None for the
     /// surface-particle wall.
     pub structure_contact_j: Option<f64>,
+    /// Elastic energy the ice–ice contacts hold now (fragments pressed together, broken
+    /// bonds' ends pushed into each other; [`contact::ice_contact_energy`]).
+    pub ice_contact_j: f64,
     /// What water drag and damping, crushing, hull friction and the rebound limit took
     /// ([`Dissipated`]);
     /// None when not known (a run resumed from a checkpoint of format 1 or 2).
     #[serde(flatten)]
     pub dissipated: Option<Dissipated>,
-    /// The rest, W − K − U_bonds − E_fracture − U_water − U_contact − dissipated: the energy
-    /// the ice–ice contacts hold, the jumps of the water's law (fragments leaving the
+    /// The rest, W − K − U_bonds − E_fracture − U_water − U_contact − U_ice_contact −
+    /// dissipated: the jumps of the water's law (fragments leaving the
     /// hydrostatic sheet), what the surface-particle hull makes (its force is not a gradient,
     /// and its contact energy is not counted) and the integration error. A few per cent of W
     /// on a cylinder breaking a sheet, with every force conservative and with drag, damping,
@@ -584,6 +587,8 @@ impl Simulation {
             self.structure.origin_at(self.time),
             &self.scenario.contact,
         );
+        let ice_contact_j =
+            contact::ice_contact_energy(&self.ice, &self.pos, &self.scenario.contact);
         EnergyBudget {
             structure_work_j,
             kinetic_j,
@@ -591,6 +596,7 @@ impl Simulation {
             fracture_j,
             water_potential_j,
             structure_contact_j,
+            ice_contact_j,
             dissipated,
             remainder_j: fracture_j.zip(dissipated).map(|(f, d)| {
                 structure_work_j
@@ -599,6 +605,7 @@ impl Simulation {
                     - f
                     - water_potential_j
                     - structure_contact_j.unwrap_or(0.0)
+                    - ice_contact_j
                     - d.total_j()
             }),
         }

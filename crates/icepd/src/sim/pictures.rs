@@ -239,13 +239,6 @@ fn structure_outline(
 /// left out; nothing is drawn without rows.
 pub(super) fn plot_energy(dir: &Path) -> Result<(), SimError> {
     let csv = dir.join("energy.csv");
-    let Some(cols) = output::read_columns(&csv, ENERGY_COLUMNS) else {
-        return Ok(());
-    };
-    let ts = &cols[0];
-    if ts.len() < 2 {
-        return Ok(());
-    }
     let label = |name: &'static str| match name {
         "structure_work_j" => "structure's work W",
         "kinetic_j" => "kinetic",
@@ -253,6 +246,7 @@ pub(super) fn plot_energy(dir: &Path) -> Result<(), SimError> {
         "fracture_j" => "fracture",
         "water_potential_j" => "gravity and buoyancy",
         "structure_contact_j" => "hull contact",
+        "ice_contact_j" => "ice-ice contact",
         "water_drag_j" => "water drag",
         "water_damping_j" => "water damping",
         "hull_crushing_j" => "crushing",
@@ -261,15 +255,18 @@ pub(super) fn plot_energy(dir: &Path) -> Result<(), SimError> {
         "remainder_j" => "rest",
         other => other,
     };
-    let series = ENERGY_COLUMNS
+    // Column by column: a file of an earlier version lacks the terms added since.
+    let series: Vec<output::Series> = ENERGY_COLUMNS[2..]
         .iter()
-        .zip(&cols)
-        .skip(2)
-        .filter(|(_, v)| v.iter().any(|x| *x != 0.0 && x.is_finite()))
-        .map(|(name, v)| {
-            output::Series::new(label(name), ts.clone(), v.iter().map(|x| x / 1e6).collect())
+        .filter_map(|name| {
+            let [ts, v] = output::read_columns(&csv, ["t_s", name])?;
+            (ts.len() >= 2 && v.iter().any(|x| *x != 0.0 && x.is_finite()))
+                .then(|| output::Series::new(label(name), ts, v.iter().map(|x| x / 1e6).collect()))
         })
         .collect();
+    if series.is_empty() {
+        return Ok(());
+    }
     let plot = output::LinePlot {
         title: "Where the structure's work went".into(),
         x_label: "time (s)".into(),

@@ -112,7 +112,7 @@ const LOAD_COLUMNS: [&str; 7] = [
 
 /// Columns of `energy.csv`: the energy budget ([`EnergyBudget`]) at each log line; NaN where a
 /// term is not known (a run resumed from an older checkpoint).
-pub const ENERGY_COLUMNS: [&str; 14] = [
+pub const ENERGY_COLUMNS: [&str; 15] = [
     "t_s",
     "step",
     "structure_work_j",
@@ -121,6 +121,7 @@ pub const ENERGY_COLUMNS: [&str; 14] = [
     "fracture_j",
     "water_potential_j",
     "structure_contact_j",
+    "ice_contact_j",
     "water_drag_j",
     "water_damping_j",
     "hull_crushing_j",
@@ -130,7 +131,7 @@ pub const ENERGY_COLUMNS: [&str; 14] = [
 ];
 
 /// One row of `energy.csv`.
-fn energy_row(time: f64, step: u64, e: &EnergyBudget) -> [f64; 14] {
+fn energy_row(time: f64, step: u64, e: &EnergyBudget) -> [f64; 15] {
     let d = e.dissipated.unwrap_or(Dissipated::UNKNOWN);
     let known = |x: Option<f64>| x.unwrap_or(f64::NAN);
     [
@@ -142,6 +143,7 @@ fn energy_row(time: f64, step: u64, e: &EnergyBudget) -> [f64; 14] {
         known(e.fracture_j),
         e.water_potential_j,
         known(e.structure_contact_j),
+        e.ice_contact_j,
         d.water_drag_j,
         d.water_damping_j,
         d.hull_crushing_j,
@@ -158,6 +160,7 @@ fn resume_energy_csv(path: PathBuf, step: u64) -> Result<CsvWriter, SimError> {
     if !path.is_file() {
         return Ok(CsvWriter::create(path, &ENERGY_COLUMNS)?);
     }
+    upgrade_energy_csv(&path, step)?;
     let rows = output::read_columns(&path, ["step"])
         .map(|[steps]| steps.iter().take_while(|s| **s <= step as f64).count())
         .unwrap_or(0);
@@ -167,6 +170,44 @@ fn resume_energy_csv(path: PathBuf, step: u64) -> Result<CsvWriter, SimError> {
         rows as u64,
         FloatFormat::default(),
     )?)
+}
+
+/// An `energy.csv` begun by a version with fewer terms is rewritten with today's columns: its
+/// rows up to `step` kept, each value under its own name, the terms it lacked unknown (NaN).
+/// A file with today's header is left as it is.
+fn upgrade_energy_csv(path: &Path, step: u64) -> Result<(), SimError> {
+    let text = std::fs::read_to_string(path)?;
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    if head == ENERGY_COLUMNS {
+        return Ok(());
+    }
+    let bad = |why: &str| {
+        SimError::Input(format!(
+            "{}: {why}; it is not an energy.csv icepd wrote",
+            path.display()
+        ))
+    };
+    let at = |name: &str| head.iter().position(|h| *h == name);
+    let step_at = at("step").ok_or_else(|| bad("no column \"step\""))?;
+    let from: Vec<Option<usize>> = ENERGY_COLUMNS.iter().map(|c| at(c)).collect();
+    let tmp = path.with_extension("csv.upgrade");
+    let mut out = CsvWriter::create(&tmp, &ENERGY_COLUMNS)?;
+    for line in lines {
+        let cells: Vec<f64> = line.split(',').map_while(|c| c.parse().ok()).collect();
+        // A torn last row, or one past the checkpoint: the rows stop there.
+        if cells.len() != head.len() || cells[step_at] > step as f64 {
+            break;
+        }
+        let row: Vec<f64> = from
+            .iter()
+            .map(|k| k.map_or(f64::NAN, |k| cells[k]))
+            .collect();
+        out.write_row(&row)?;
+    }
+    out.finish()?;
+    std::fs::rename(&tmp, path)?;
+    Ok(())
 }
 
 /// Columns of `fragments.csv`.
