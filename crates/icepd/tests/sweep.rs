@@ -602,6 +602,15 @@ fn tables_and_fits_hold_the_case_results() {
             "steps",
             "critical_stretch_tension",
             "critical_stretch_compression",
+            "structure_work_j",
+            "kinetic_share",
+            "bonds_share",
+            "fracture_share",
+            "water_potential_share",
+            "contact_share",
+            "water_dissipation_share",
+            "hull_dissipation_share",
+            "rest_share",
             "case",
         ]
     );
@@ -682,6 +691,38 @@ fn tables_and_fits_hold_the_case_results() {
         );
         assert_eq!(row[col(&rows, "dx_m")].parse::<f64>().unwrap(), h / 3.0);
         assert_eq!(row[col(&rows, "critical_stretch_compression")], "0.003133");
+        // The energy shares: W is the summary's, each share its term over W, and with the rest
+        // they add up to all of W.
+        let e = &summary["energy"];
+        let w = e["structure_work_j"].as_f64().unwrap();
+        assert!(w > 0.0, "{e}");
+        assert_eq!(
+            row[col(&rows, "structure_work_j")].parse::<f64>().unwrap(),
+            w
+        );
+        let share = |k: &str| row[col(&rows, k)].parse::<f64>().unwrap();
+        assert_eq!(
+            share("fracture_share"),
+            e["fracture_j"].as_f64().unwrap() / w
+        );
+        let total: f64 = [
+            "kinetic_share",
+            "bonds_share",
+            "fracture_share",
+            "water_potential_share",
+            "contact_share",
+            "water_dissipation_share",
+            "hull_dissipation_share",
+            "rest_share",
+        ]
+        .iter()
+        .map(|k| share(k))
+        .sum();
+        assert!((total - 1.0).abs() < 1e-9, "shares add up to {total}");
+        assert!(
+            share("hull_dissipation_share") > 0.0,
+            "the rebound limit takes some"
+        );
         let mean: f64 = row[col(&rows, "mean_resistance_n")].parse().unwrap();
         assert!(mean > 1e3, "the cylinder breaks ice: mean {mean} N");
         x.push(h);
@@ -756,6 +797,17 @@ fn tables_and_fits_hold_the_case_results() {
     );
     assert!(md.contains("made-up: mean resistance (N)"), "{md}");
     assert!(md.contains("## Linear fits"), "{md}");
+    // The energy table: W in kJ and the shares in percent.
+    let energy = md
+        .split("## Where the structure's work went")
+        .nth(1)
+        .unwrap_or_else(|| panic!("no energy table in\n{md}"));
+    let line = energy.lines().find(|l| l.starts_with("| 0.6 |")).unwrap();
+    let fracture: f64 = rows[1][col(&rows, "fracture_share")].parse().unwrap();
+    assert!(
+        line.contains(&format!("| {:.1} % |", 100.0 * fracture)),
+        "{line}"
+    );
     let spread_line = md
         .lines()
         .find(|l| l.starts_with("| mean resistance (N) | 2 |"))

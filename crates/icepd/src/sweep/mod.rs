@@ -38,7 +38,8 @@
 //! [`crate::PHYSICS_REVISION`], and its `scenario.resolved.toml` matches the case, so a rerun on
 //! the same DIR runs only what is missing; an unfinished case with a checkpoint of its scenario
 //! continues from there ([`CaseState`]). Outputs:
-//! `DIR/sweep.csv`, `DIR/sweep.md`, `DIR/fit.csv` (when fits are asked), `DIR/spread.csv`
+//! `DIR/sweep.csv` and `DIR/sweep.md` (with the cases' energy budgets, [`ENERGY_COLUMNS`]),
+//! `DIR/fit.csv` (when fits are asked), `DIR/spread.csv`
 //! (mean, sd, extremes and change from the first case of the headline loads; two or more cases),
 //! `DIR/plots/mean_load.png`, `DIR/plots/load_histories.png` and a copy of the sweep file,
 //! `DIR/sweep.toml`.
@@ -71,6 +72,21 @@ pub const RESULT_COLUMNS: [&str; 14] = [
     "lindqvist_resistance_n",
     "riska_resistance_n",
     "wall_s",
+];
+
+/// Where each case's structure work went (`summary.json` `energy`): the work W (J), then each
+/// term as a share of W. Columns of `sweep.csv` after the resolution and stretches, and a table
+/// of `sweep.md`; NaN for a case whose summary predates the term (sessions 20, 22, 23).
+pub const ENERGY_COLUMNS: [&str; 9] = [
+    "structure_work_j",
+    "kinetic_share",
+    "bonds_share",
+    "fracture_share",
+    "water_potential_share",
+    "contact_share",
+    "water_dissipation_share",
+    "hull_dissipation_share",
+    "rest_share",
 ];
 
 /// Quantities that `[reference]` values and fits may refer to.

@@ -89,6 +89,8 @@ pub struct CaseResult {
     pub steps: f64,
     pub critical_stretch_tension: f64,
     pub critical_stretch_compression: f64,
+    /// Values of [`ENERGY_COLUMNS`], in order.
+    pub energy: [f64; ENERGY_COLUMNS.len()],
 }
 
 impl CaseResult {
@@ -132,6 +134,62 @@ struct SummaryFields {
     wall_s: Option<f64>,
     particles: Option<f64>,
     steps: Option<f64>,
+    /// Absent from summaries written before the energy budget (session 20).
+    #[serde(default)]
+    energy: Option<EnergyFields>,
+}
+
+/// The fields of `energy` in `summary.json` a sweep reads; each absent from summaries written
+/// before it was recorded.
+#[derive(serde::Deserialize)]
+struct EnergyFields {
+    structure_work_j: Option<f64>,
+    kinetic_j: Option<f64>,
+    bond_elastic_j: Option<f64>,
+    fracture_j: Option<f64>,
+    water_potential_j: Option<f64>,
+    #[serde(default)]
+    structure_contact_j: Option<f64>,
+    #[serde(default)]
+    ice_contact_j: Option<f64>,
+    #[serde(default)]
+    water_drag_j: Option<f64>,
+    #[serde(default)]
+    water_damping_j: Option<f64>,
+    #[serde(default)]
+    hull_crushing_j: Option<f64>,
+    #[serde(default)]
+    hull_friction_j: Option<f64>,
+    #[serde(default)]
+    hull_rebound_j: Option<f64>,
+    remainder_j: Option<f64>,
+}
+
+impl EnergyFields {
+    /// [`ENERGY_COLUMNS`]: W and the shares of W. A sum lacking a term is NaN; the ice–ice
+    /// contact, not recorded before session 23, counts as 0 in the contact share (it is in the
+    /// rest of those summaries, and a few joules).
+    fn shares(&self) -> [f64; ENERGY_COLUMNS.len()] {
+        let f = |v: Option<f64>| v.unwrap_or(f64::NAN);
+        let w = f(self.structure_work_j);
+        let share = |x: f64| if w > 0.0 { x / w } else { f64::NAN };
+        let sum = |v: &[Option<f64>]| v.iter().map(|x| f(*x)).sum::<f64>();
+        [
+            w,
+            share(f(self.kinetic_j)),
+            share(f(self.bond_elastic_j)),
+            share(f(self.fracture_j)),
+            share(f(self.water_potential_j)),
+            share(f(self.structure_contact_j) + self.ice_contact_j.unwrap_or(0.0)),
+            share(sum(&[self.water_drag_j, self.water_damping_j])),
+            share(sum(&[
+                self.hull_crushing_j,
+                self.hull_friction_j,
+                self.hull_rebound_j,
+            ])),
+            share(f(self.remainder_j)),
+        ]
+    }
 }
 
 /// The fields of `resistance_peaks` in `summary.json` a sweep reads.
@@ -607,6 +665,9 @@ fn read_result(dir: &Path, case: &Case) -> Result<CaseResult, SweepError> {
         steps: f(s.steps),
         critical_stretch_tension: case.scenario.ice.s0_tension(),
         critical_stretch_compression: case.scenario.ice.s0_compression(),
+        energy: s
+            .energy
+            .map_or([f64::NAN; ENERGY_COLUMNS.len()], |e| e.shares()),
     })
 }
 

@@ -20,6 +20,52 @@ fn csv_field(s: &str) -> String {
     }
 }
 
+/// The section of `sweep.md` on where each case's structure work went, if any case's summary
+/// has the budget.
+fn energy_md(s: &mut String, sweep: &Sweep, results: &[CaseResult]) {
+    if !results.iter().any(|r| r.energy[0].is_finite()) {
+        return;
+    }
+    s.push_str("\n## Where the structure's work went\n\n");
+    s.push_str("The work W of the structure on the ice over the run, and each term of the energy budget (`summary.json` `energy`, docs/model.md \"Energy budget\") as a share of W: the ice's kinetic energy, its intact bonds, fracture (the energy the broken bonds took), gravity and buoyancy, the elastic energy the hull and ice–ice contacts hold, what water drag and damping and what the hull (crushing, friction, the rebound limit) dissipated, and the rest. — where a case's summary predates the term.\n\n");
+    let mut head: Vec<String> = sweep.varied.iter().map(|k| format!("`{k}`")).collect();
+    head.extend(
+        [
+            "W (kJ)",
+            "kinetic",
+            "bonds",
+            "fracture",
+            "gravity and buoyancy",
+            "contacts",
+            "water drag and damping",
+            "hull",
+            "rest",
+            "case",
+        ]
+        .map(String::from),
+    );
+    s.push_str(&format!("| {} |\n", head.join(" | ")));
+    s.push_str(&format!("|{}\n", "---|".repeat(head.len())));
+    for r in results {
+        let Some(c) = case_of(sweep, r) else { continue };
+        let mut row: Vec<String> = c
+            .values
+            .iter()
+            .map(|v| v.as_ref().map(cell).unwrap_or_default())
+            .collect();
+        row.push(md_num(r.energy[0] / 1e3));
+        for x in &r.energy[1..] {
+            row.push(if x.is_finite() {
+                format!("{:.1} %", 100.0 * x)
+            } else {
+                "—".into()
+            });
+        }
+        row.push(c.name.clone());
+        s.push_str(&format!("| {} |\n", row.join(" | ")));
+    }
+}
+
 /// The text of `sweep.csv`: a column per varied key (named by its path), the results, any
 /// reference values (`reference_<quantity>`), resolution and derived stretches, the case name.
 pub fn csv_text(sweep: &Sweep, results: &[CaseResult]) -> String {
@@ -31,7 +77,9 @@ pub fn csv_text(sweep: &Sweep, results: &[CaseResult]) -> String {
             .iter()
             .map(|q| format!("reference_{q}")),
     );
-    head.extend(EXTRA_COLUMNS.iter().map(|s| s.to_string()));
+    head.extend(EXTRA_COLUMNS[..5].iter().map(|s| s.to_string()));
+    head.extend(ENERGY_COLUMNS.iter().map(|s| s.to_string()));
+    head.push(EXTRA_COLUMNS[5].to_string());
     let mut out: String = head
         .iter()
         .map(|h| csv_field(h))
@@ -60,6 +108,7 @@ pub fn csv_text(sweep: &Sweep, results: &[CaseResult]) -> String {
         row.push(num(r.steps));
         row.push(num(r.critical_stretch_tension));
         row.push(num(r.critical_stretch_compression));
+        row.extend(r.energy.iter().map(|v| num(*v)));
         row.push(csv_field(&c.name));
         out.push_str(&row.join(","));
         out.push('\n');
@@ -275,6 +324,7 @@ pub fn md_text(
         row.push(c.name.clone());
         s.push_str(&format!("| {} |\n", row.join(" | ")));
     }
+    energy_md(&mut s, sweep, results);
     if !fits.is_empty() {
         s.push_str("\n## Linear fits\n\n");
         s.push_str("| fit | slope | intercept | R² | points | reference | reference slope | reference intercept |\n|---|---|---|---|---|---|---|---|\n");
