@@ -97,6 +97,19 @@ fn ship(c: &mut Criterion) {
     g.sample_size(20).measurement_time(Duration::from_secs(5));
     g.bench_function("contact", |b| b.iter(|| black_box(sim.contact_forces())));
     g.bench_function("step", |b| b.iter(|| black_box(sim.step())));
+    // What a log line adds: the whole budget, and the ice–ice contact energy's search in it.
+    g.bench_function("energy_budget", |b| {
+        b.iter(|| black_box(sim.energy_budget(0.0)))
+    });
+    g.bench_function("ice_contact_energy", |b| {
+        b.iter(|| {
+            black_box(icepd::contact::ice_contact_energy(
+                &sim.ice,
+                &sim.pos,
+                &sim.scenario.contact,
+            ))
+        })
+    });
     let mut full = bow_in_sheet_of(include_str!("../../../scenarios/icepd-5.1-level-ice.toml"));
     g.bench_function("contact_full_model", |b| {
         b.iter(|| black_box(full.contact_forces()))
