@@ -13,7 +13,7 @@
 /// that are off by default). `summary.json` records it, checkpoints are tied to it (it enters
 /// [`scenario::Scenario::physics_hash`]), and a sweep does not take a case computed with
 /// another revision as finished (`docs/model.md`, "Physics revisions", lists them).
-pub const PHYSICS_REVISION: u32 = 1;
+pub const PHYSICS_REVISION: u32 = 2;
 
 pub mod analysis;
 pub mod bodies;

@@ -290,8 +290,8 @@ impl Geometry for ShipBow {
     }
 
     /// Particles on the side shell (both sides, the stem line included) and on the flat bottom;
-    /// none on the deck plane or the aft cut, which the ice does not reach (the aft end is
-    /// open). Order: the starboard half (stem line, edge curves, side columns from the stem aft,
+    /// none on the deck plane or the aft cut (the particle hull's aft end is open; the
+    /// exact-surface contact closes it, `StructureParticles::occupy_wall_zone`). Order: the starboard half (stem line, edge curves, side columns from the stem aft,
     /// bottom plate), then the mirror images of its off-centreplane points in the same order.
     fn surface_points(&self, spacing: f64) -> Vec<DVec3> {
         assert!(

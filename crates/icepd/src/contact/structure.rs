@@ -22,7 +22,10 @@ pub struct StructureParticles {
     /// ice lattice spacing thick.
     pub volume: f64,
     grid: CellGrid,
-    /// `grid.occupied_neighbourhood()`.
+    /// The cells whose particles are measured against the structure: those with a surface
+    /// particle in their 27-cell neighbourhood (`grid.occupied_neighbourhood()`), and for the
+    /// exact surface every cell that can hold a point within the contact range of any face
+    /// ([`StructureParticles::occupy_wall_zone`]).
     occupied: Vec<bool>,
 }
 
@@ -42,6 +45,32 @@ impl StructureParticles {
             grid,
             occupied,
         }
+    }
+
+    /// Marks as occupied every cell that can hold a point within `range` of the exact surface
+    /// of `shape` (|d| at the cell's centre ≤ range + the half diagonal; d is 1-Lipschitz),
+    /// for the exact-surface contact. Faces without surface particles (a bow model's aft cut
+    /// and deck, which the particle hull leaves open) then repel like the others: without
+    /// this, debris catching up with the bow from behind entered the hull through the aft
+    /// cut unopposed and met the wall from inside (`tests/regression_open_aft_cut.rs`).
+    pub fn occupy_wall_zone(&mut self, shape: &crate::bodies::Shape, range: f64) {
+        use crate::bodies::Geometry;
+        let g = &self.grid;
+        let [nx, ny, _] = g.dims;
+        let reach = range + 0.5 * 3f64.sqrt() * g.cell;
+        self.occupied
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(c, occ)| {
+                if *occ {
+                    return;
+                }
+                let ijk = [c % nx, (c / nx) % ny, c / (nx * ny)];
+                let centre = DVec3::from_array(std::array::from_fn(|k| {
+                    g.origin[k] + (ijk[k] as f64 + 0.5) * g.cell
+                }));
+                *occ = shape.signed_distance(centre).abs() <= reach;
+            });
     }
 }
 

@@ -308,8 +308,11 @@ impl Simulation {
         // Each surface particle stands for a patch spacing² of a shell one dx thick, so the
         // contact stiffness of the hull does not depend on the chosen spacing.
         let normals: Vec<DVec3> = points.iter().map(|p| shape.outward_normal(*p)).collect();
-        let structure_particles =
+        let mut structure_particles =
             StructureParticles::new(points, normals, spacing * spacing * dx, range);
+        if s.contact.structure_model == contact::StructureModel::Surface {
+            structure_particles.occupy_wall_zone(&shape, range);
+        }
         // Place the structure so that its particles clear the ice box by start_gap + contact
         // range: the foremost structure particle within the box's y–z extent (grown by the
         // margin) sits that far behind the ice edge x = 0.
