@@ -483,6 +483,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
                         ("crushing", d.hull_crushing_j),
                         ("hull friction", d.hull_friction_j),
                         ("rebound limit", d.hull_rebound_j),
+                        ("fixed edges", d.fixed_edges_j),
                     ]
                     .iter()
                     .filter(|(_, x)| *x != 0.0)

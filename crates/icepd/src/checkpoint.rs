@@ -28,10 +28,11 @@ use std::path::Path;
 pub const MAGIC: [u8; 8] = *b"ICEPDCKP";
 /// Version of the payload layout; bumped whenever what is written changes. Version 2 appends
 /// the energy of the bonds broken so far (one f64) to version 1's payload; version 3 the
-/// energy drag, damping, crushing, hull friction and the rebound limit dissipated (five f64).
-pub const VERSION: u32 = 3;
+/// energy drag, damping, crushing, hull friction and the rebound limit dissipated (five f64);
+/// version 4 the structure's work on the fixed edges' held particles (one f64).
+pub const VERSION: u32 = 4;
 /// The oldest version this build still reads (a version-1 checkpoint resumes with the broken
-/// bonds' energy unknown, versions 1 and 2 with the dissipated energy unknown).
+/// bonds' energy unknown, versions 1 to 3 with the dissipated energy unknown).
 pub const OLDEST_READABLE: u32 = 1;
 const HEADER_LEN: u64 = 8 + 4 + 4 + 8 + 8 + 4;
 

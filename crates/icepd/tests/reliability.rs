@@ -120,7 +120,7 @@ fn interrupted_and_resumed_run_writes_identical_output() {
             .append(true)
             .open(parts.join("energy.csv"))
             .unwrap();
-        e.write_all(b"0.5,130,1,1,1,1,1,1,1,1,1,1,1,1,1\n0.6,1")
+        e.write_all(b"0.5,130,1,1,1,1,1,1,1,1,1,1,1,1,1,1\n0.6,1")
             .unwrap();
     }
     let RunOutcome::Interrupted { step, .. } = run_until(&s, &parts, Some(250), true) else {
@@ -368,9 +368,10 @@ fn older_checkpoints_resume_with_what_they_lacked_unknown() {
         "{:?}",
         full.energy
     );
-    // Format 3 appends the five dissipation tallies to format 2, which appends the fracture
-    // tally to format 1: each older payload is the current one without its tail.
-    for (version, tail) in [(1u32, 6 * 8), (2, 5 * 8)] {
+    // Format 4 appends the fixed edges' tally to format 3, which appends the five dissipation
+    // tallies to format 2, which appends the fracture tally to format 1: each older payload is
+    // the current one without its tail.
+    for (version, tail) in [(1u32, 7 * 8), (2, 6 * 8), (3, 8)] {
         let dir = tempdir(&format!("v{version}-parts"));
         run_until(&s, &dir, Some(120), false);
         let ckpt = dir.join(CHECKPOINT_FILE);

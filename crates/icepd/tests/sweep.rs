@@ -610,6 +610,7 @@ fn tables_and_fits_hold_the_case_results() {
             "contact_share",
             "water_dissipation_share",
             "hull_dissipation_share",
+            "fixed_edges_share",
             "rest_share",
             "case",
         ]
@@ -713,6 +714,7 @@ fn tables_and_fits_hold_the_case_results() {
             "contact_share",
             "water_dissipation_share",
             "hull_dissipation_share",
+            "fixed_edges_share",
             "rest_share",
         ]
         .iter()

@@ -27,6 +27,10 @@ pub struct StructureParticles {
     /// exact surface every cell that can hold a point within the contact range of any face
     /// ([`StructureParticles::occupy_wall_zone`]).
     occupied: Vec<bool>,
+    /// Per ice particle, whether it is held by a fixed edge (`ice.fixed_edges`); empty: none
+    /// ([`StructureParticles::set_held`]). A held particle cannot give way, so what the
+    /// structure does to it is tallied apart ([`HullPower::held_w`]), not as ice energy.
+    held: Vec<bool>,
 }
 
 impl StructureParticles {
@@ -44,7 +48,18 @@ impl StructureParticles {
             volume,
             grid,
             occupied,
+            held: Vec::new(),
         }
+    }
+
+    /// Marks the ice particles held by fixed edges (`held[i]`; an empty mask: none).
+    pub fn set_held(&mut self, held: Vec<bool>) {
+        self.held = held;
+    }
+
+    #[inline]
+    fn is_held(&self, i: usize) -> bool {
+        self.held.get(i).copied().unwrap_or(false)
     }
 
     /// Marks as occupied every cell that can hold a point within `range` of the exact surface
@@ -148,14 +163,43 @@ pub struct HullPower {
     /// The rebound limit (`contact.exit_speed_m_s`): the wall force it withholds from a
     /// receding particle times its normal speed, × V.
     pub rebound_w: f64,
+    /// The structure's power on ice particles held by fixed edges, f·v_structure × V: its
+    /// whole share of the load's work there, since such a particle cannot give way (none of it
+    /// reaches the ice, and none enters the other tallies or the contact energy).
+    pub held_w: f64,
 }
 
 impl HullPower {
+    /// Adds one particle's power densities (× its volume `vi`): the rebound limit's, crushing's
+    /// and friction's for a particle that can move; for one `held` by a fixed edge, the
+    /// structure's power on it, f·v_structure (the force density `f` it meets).
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn tally(
+        &mut self,
+        held: bool,
+        f: DVec3,
+        sliding: Sliding,
+        rebound: f64,
+        crushing: f64,
+        friction: f64,
+        vi: f64,
+    ) {
+        if held {
+            self.held_w += f.dot(sliding.velocity) * vi;
+        } else {
+            self.rebound_w += rebound * vi;
+            self.crushing_w += crushing * vi;
+            self.friction_w += friction * vi;
+        }
+    }
+
     fn add(self, o: HullPower) -> HullPower {
         HullPower {
             crushing_w: self.crushing_w + o.crushing_w,
             friction_w: self.friction_w + o.friction_w,
             rebound_w: self.rebound_w + o.rebound_w,
+            held_w: self.held_w + o.held_w,
         }
     }
 }
@@ -214,14 +258,15 @@ pub fn structure_ice_power(
                 }
                 let pv = DVec3::from_array(p);
                 let mut f = DVec3::ZERO;
+                let (mut rebound, mut crushing) = (0.0, 0.0);
                 if let Some(shape) = surface {
                     let (d, n) = shape.distance_and_normal(pv);
                     if d < range {
                         let wall = surface_wall_force(c_sh, dx, range, d);
                         let other = DVec3::new(fx[l] as f64, fy[l] as f64, fz[l] as f64);
                         let (held, vn) = exit_limited(wall, n, i, other, vel, sliding, rho, exit);
-                        power.rebound_w += rebound_power(wall, held, vn, cap) * vi;
-                        power.crushing_w += crushing_power(&knee, d, vn) * vi;
+                        rebound = rebound_power(wall, held, vn, cap);
+                        crushing = crushing_power(&knee, d, vn);
                         f = n * held;
                     }
                 } else {
@@ -236,7 +281,15 @@ pub fn structure_ice_power(
                     });
                 }
                 let (f, friction) = cap_and_friction(f, i, vel, sliding, cap, mu, rho);
-                power.friction_w += friction * vi;
+                power.tally(
+                    structure.is_held(i),
+                    f,
+                    sliding,
+                    rebound,
+                    crushing,
+                    friction,
+                    vi,
+                );
                 apply_wall_force(f, vi, [&mut fx[l], &mut fy[l], &mut fz[l]], &mut load);
             }
             (load, power)
@@ -447,9 +500,15 @@ impl StructureContact {
                         let (held, vn) = exit_limited(wall, n, i, other, vel, sliding, rho, exit);
                         let (f, friction) =
                             cap_and_friction(n * held, i, vel, sliding, cap, mu, rho);
-                        power.rebound_w += rebound_power(wall, held, vn, cap) * vi;
-                        power.crushing_w += crushing_power(&knee, d, vn) * vi;
-                        power.friction_w += friction * vi;
+                        power.tally(
+                            structure.is_held(i),
+                            f,
+                            sliding,
+                            rebound_power(wall, held, vn, cap),
+                            crushing_power(&knee, d, vn),
+                            friction,
+                            vi,
+                        );
                         apply_wall_force(f, vi, [&mut fx[l], &mut fy[l], &mut fz[l]], &mut load);
                     }
                     // The block's key: the least room any of its particles has left, in the
@@ -636,7 +695,8 @@ pub fn surface_wall_potential(c_sh: f64, dx: f64, range: f64, knee: &WallKnee, d
 }
 
 /// Elastic energy the exact-surface contact holds (J): Σ φ(d_i) V_i over the ice particles
-/// within its range ([`surface_wall_potential`]), at the current positions `pos` and the
+/// within its range that can move ([`surface_wall_potential`]; held ones are the boundary's,
+/// [`HullPower::held_w`]), at the current positions `pos` and the
 /// structure's `origin`. Crushing, friction and the rebound limit are work, not potential
 /// ([`HullPower`]). None for the surface-particle wall, whose force is not a gradient.
 pub fn structure_contact_energy(
@@ -668,7 +728,10 @@ pub fn structure_contact_energy(
                     pos[1][i] as f64 - origin.y,
                     pos[2][i] as f64 - origin.z,
                 ];
-                if !grid.near(p, range) || !structure.occupied[grid.cell_of(p)] {
+                if !grid.near(p, range)
+                    || !structure.occupied[grid.cell_of(p)]
+                    || structure.is_held(i)
+                {
                     continue;
                 }
                 let (d, _) = shape.distance_and_normal(DVec3::from_array(p));

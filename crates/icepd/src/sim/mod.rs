@@ -66,7 +66,7 @@ pub struct Simulation {
     /// which did not carry it.
     pub fracture_j: f64,
     /// Energy the non-conservative forces took from the ice so far, tallied each step; NaN
-    /// after a resume from a checkpoint of format 1 or 2, which did not carry it.
+    /// after a resume from a checkpoint of format 1, 2 or 3, which did not carry it (all of it).
     pub dissipated: Dissipated,
 }
 
@@ -87,6 +87,10 @@ pub struct Dissipated {
     pub hull_friction_j: f64,
     /// The structure's rebound limit (`contact.exit_speed_m_s`).
     pub hull_rebound_j: f64,
+    /// The structure's work on the ice particles held by the fixed edges (`ice.fixed_edges`),
+    /// which cannot give way: a boundary, not ice; non-zero only once the structure reaches a
+    /// held edge ([`contact::HullPower::held_w`]).
+    pub fixed_edges_j: f64,
 }
 
 impl Dissipated {
@@ -96,24 +100,28 @@ impl Dissipated {
         hull_crushing_j: f64::NAN,
         hull_friction_j: f64::NAN,
         hull_rebound_j: f64::NAN,
+        fixed_edges_j: f64::NAN,
     };
 
-    /// The sum of the five.
+    /// The sum of the six.
     pub fn total_j(&self) -> f64 {
         self.water_drag_j
             + self.water_damping_j
             + self.hull_crushing_j
             + self.hull_friction_j
             + self.hull_rebound_j
+            + self.fixed_edges_j
     }
 
-    fn fields_mut(&mut self) -> [&mut f64; 5] {
+    /// The five of checkpoint format 3, then the one format 4 added.
+    fn fields_mut(&mut self) -> [&mut f64; 6] {
         [
             &mut self.water_drag_j,
             &mut self.water_damping_j,
             &mut self.hull_crushing_j,
             &mut self.hull_friction_j,
             &mut self.hull_rebound_j,
+            &mut self.fixed_edges_j,
         ]
     }
 }
@@ -141,9 +149,9 @@ pub struct EnergyBudget {
     /// Elastic energy the ice–ice contacts hold now (fragments pressed together, broken
     /// bonds' ends pushed into each other; [`contact::ice_contact_energy`]).
     pub ice_contact_j: f64,
-    /// What water drag and damping, crushing, hull friction and the rebound limit took
-    /// ([`Dissipated`]);
-    /// None when not known (a run resumed from a checkpoint of format 1 or 2).
+    /// What water drag and damping, crushing, hull friction and the rebound limit took, and the
+    /// structure's work on the fixed edges ([`Dissipated`]); None when not known (a run resumed
+    /// from a checkpoint of format 1, 2 or 3).
     #[serde(flatten)]
     pub dissipated: Option<Dissipated>,
     /// The rest, W − K − U_bonds − E_fracture − U_water − U_contact − U_ice_contact −
@@ -313,6 +321,9 @@ impl Simulation {
         if s.contact.structure_model == contact::StructureModel::Surface {
             structure_particles.occupy_wall_zone(&shape, range);
         }
+        // The fixed edges' particles cannot give way: the energy budget books what the
+        // structure does to them apart.
+        structure_particles.set_held(bc.group.iter().map(|&g| g != 0).collect());
         // Place the structure so that its particles clear the ice box by start_gap + contact
         // range: the foremost structure particle within the box's y–z extent (grown by the
         // margin) sits that far behind the ice edge x = 0.
@@ -544,6 +555,7 @@ impl Simulation {
         d.hull_crushing_j += hull.crushing_w * dt;
         d.hull_friction_j += hull.friction_w * dt;
         d.hull_rebound_j += hull.rebound_w * dt;
+        d.fixed_edges_j += hull.held_w * dt;
         self.kick_pending = true;
         let tm = &mut self.timings;
         tm.integrate_s += (t1 - t0).as_secs_f64();

@@ -252,6 +252,7 @@ pub(super) fn plot_energy(dir: &Path) -> Result<(), SimError> {
         "hull_crushing_j" => "crushing",
         "hull_friction_j" => "hull friction",
         "hull_rebound_j" => "rebound limit",
+        "fixed_edges_j" => "fixed edges",
         "remainder_j" => "rest",
         other => other,
     };

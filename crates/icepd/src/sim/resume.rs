@@ -170,7 +170,7 @@ pub(super) fn write_checkpoint(
         st.write(e)?;
         // Format 2.
         e.f64(sim.fracture_j)?;
-        // Format 3.
+        // Formats 3 (the first five) and 4 (the fixed edges' share).
         let mut d = sim.dissipated;
         for v in d.fields_mut() {
             e.f64(*v)?;
@@ -275,10 +275,13 @@ pub(super) fn read_checkpoint(dir: &Path, sim: &mut Simulation) -> Result<LoopSt
             f64::NAN
         };
         sim.dissipated = Dissipated::UNKNOWN;
-        if header.version >= 3 {
-            for v in sim.dissipated.fields_mut() {
-                *v = d.f64()?;
-            }
+        let tallies = match header.version {
+            0..=2 => 0,
+            3 => 5,
+            _ => 6,
+        };
+        for v in sim.dissipated.fields_mut().into_iter().take(tallies) {
+            *v = d.f64()?;
         }
         Ok(st)
     })?;

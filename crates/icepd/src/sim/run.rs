@@ -112,7 +112,7 @@ const LOAD_COLUMNS: [&str; 7] = [
 
 /// Columns of `energy.csv`: the energy budget ([`EnergyBudget`]) at each log line; NaN where a
 /// term is not known (a run resumed from an older checkpoint).
-pub const ENERGY_COLUMNS: [&str; 15] = [
+pub const ENERGY_COLUMNS: [&str; 16] = [
     "t_s",
     "step",
     "structure_work_j",
@@ -127,11 +127,12 @@ pub const ENERGY_COLUMNS: [&str; 15] = [
     "hull_crushing_j",
     "hull_friction_j",
     "hull_rebound_j",
+    "fixed_edges_j",
     "remainder_j",
 ];
 
 /// One row of `energy.csv`.
-fn energy_row(time: f64, step: u64, e: &EnergyBudget) -> [f64; 15] {
+fn energy_row(time: f64, step: u64, e: &EnergyBudget) -> [f64; 16] {
     let d = e.dissipated.unwrap_or(Dissipated::UNKNOWN);
     let known = |x: Option<f64>| x.unwrap_or(f64::NAN);
     [
@@ -149,6 +150,7 @@ fn energy_row(time: f64, step: u64, e: &EnergyBudget) -> [f64; 15] {
         d.hull_crushing_j,
         d.hull_friction_j,
         d.hull_rebound_j,
+        d.fixed_edges_j,
         known(e.remainder_j),
     ]
 }

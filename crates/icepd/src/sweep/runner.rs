@@ -162,13 +162,16 @@ struct EnergyFields {
     hull_friction_j: Option<f64>,
     #[serde(default)]
     hull_rebound_j: Option<f64>,
+    #[serde(default)]
+    fixed_edges_j: Option<f64>,
     remainder_j: Option<f64>,
 }
 
 impl EnergyFields {
     /// [`ENERGY_COLUMNS`]: W and the shares of W. A sum lacking a term is NaN; the ice–ice
     /// contact, not recorded before session 23, counts as 0 in the contact share (it is in the
-    /// rest of those summaries, and a few joules).
+    /// rest of those summaries, and a few joules). So does the fixed edges' share, which those
+    /// summaries spread over the hull contact and tallies (see docs/model.md).
     fn shares(&self) -> [f64; ENERGY_COLUMNS.len()] {
         let f = |v: Option<f64>| v.unwrap_or(f64::NAN);
         let w = f(self.structure_work_j);
@@ -187,6 +190,7 @@ impl EnergyFields {
                 self.hull_friction_j,
                 self.hull_rebound_j,
             ])),
+            share(self.fixed_edges_j.unwrap_or(0.0)),
             share(f(self.remainder_j)),
         ]
     }
