@@ -706,20 +706,7 @@ fn tables_and_fits_hold_the_case_results() {
             share("fracture_share"),
             e["fracture_j"].as_f64().unwrap() / w
         );
-        let total: f64 = [
-            "kinetic_share",
-            "bonds_share",
-            "fracture_share",
-            "water_potential_share",
-            "contact_share",
-            "water_dissipation_share",
-            "hull_dissipation_share",
-            "fixed_edges_share",
-            "rest_share",
-        ]
-        .iter()
-        .map(|k| share(k))
-        .sum();
+        let total: f64 = sweep::ENERGY_COLUMNS[1..].iter().map(|k| share(k)).sum();
         assert!((total - 1.0).abs() < 1e-9, "shares add up to {total}");
         assert!(
             share("hull_dissipation_share") > 0.0,

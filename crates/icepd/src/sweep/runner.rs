@@ -170,8 +170,8 @@ struct EnergyFields {
 impl EnergyFields {
     /// [`ENERGY_COLUMNS`]: W and the shares of W. A sum lacking a term is NaN; the ice–ice
     /// contact, not recorded before session 23, counts as 0 in the contact share (it is in the
-    /// rest of those summaries, and a few joules). So does the fixed edges' share, which those
-    /// summaries spread over the hull contact and tallies (see docs/model.md).
+    /// rest of those summaries, and a few joules). So does the fixed edges' share in summaries
+    /// that have the other tallies (it is spread over the hull terms there, docs/model.md).
     fn shares(&self) -> [f64; ENERGY_COLUMNS.len()] {
         let f = |v: Option<f64>| v.unwrap_or(f64::NAN);
         let w = f(self.structure_work_j);
@@ -190,7 +190,16 @@ impl EnergyFields {
                 self.hull_friction_j,
                 self.hull_rebound_j,
             ])),
-            share(self.fixed_edges_j.unwrap_or(0.0)),
+            // Summaries with the other tallies but before this one: 0 (it is spread over the
+            // hull terms there); without any tallies: unknown.
+            share(
+                self.fixed_edges_j
+                    .unwrap_or(if self.hull_rebound_j.is_some() {
+                        0.0
+                    } else {
+                        f64::NAN
+                    }),
+            ),
             share(f(self.remainder_j)),
         ]
     }

@@ -20,6 +20,14 @@ fn csv_field(s: &str) -> String {
     }
 }
 
+/// A case's varied values, the first cells of its `sweep.md` rows.
+fn md_varied(c: &Case) -> Vec<String> {
+    c.values
+        .iter()
+        .map(|v| v.as_ref().map(cell).unwrap_or_default())
+        .collect()
+}
+
 /// The section of `sweep.md` on where each case's structure work went, if any case's summary
 /// has the budget.
 fn energy_md(s: &mut String, sweep: &Sweep, results: &[CaseResult]) {
@@ -49,11 +57,7 @@ fn energy_md(s: &mut String, sweep: &Sweep, results: &[CaseResult]) {
     s.push_str(&format!("|{}\n", "---|".repeat(head.len())));
     for r in results {
         let Some(c) = case_of(sweep, r) else { continue };
-        let mut row: Vec<String> = c
-            .values
-            .iter()
-            .map(|v| v.as_ref().map(cell).unwrap_or_default())
-            .collect();
+        let mut row = md_varied(c);
         row.push(md_num(r.energy[0] / 1e3));
         for x in &r.energy[1..] {
             row.push(if x.is_finite() {
@@ -293,11 +297,7 @@ pub fn md_text(
     s.push_str(&format!("|{}\n", "---|".repeat(head.len())));
     for r in results {
         let Some(c) = case_of(sweep, r) else { continue };
-        let mut row: Vec<String> = c
-            .values
-            .iter()
-            .map(|v| v.as_ref().map(cell).unwrap_or_default())
-            .collect();
+        let mut row = md_varied(c);
         let mean = r.get("mean_resistance_n");
         let lq = r.get("lindqvist_resistance_n");
         row.push(md_num(mean));
