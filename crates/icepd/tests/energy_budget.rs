@@ -2,12 +2,12 @@
 //! with them, and the balance W = K + U_bonds + E_fracture + U_water (+ the rest) where every
 //! force is conservative.
 
-use glam::DVec3;
+mod common;
+use common::run_budget;
 use icepd::bonds::{PdBody, Real, SurfaceCorrection};
 use icepd::lattice::{Lattice, PartialVolume};
 use icepd::material::Pmb;
 use icepd::scenario::Scenario;
-use icepd::sim::Simulation;
 
 /// A vertical cylinder (R = 0.8 m) pushed at 2 m/s through a 5 × 5 × 0.6 m sheet for 0.5 s,
 /// with the TOML tables `tables` and the extra `[run]` keys `run`.
@@ -36,20 +36,6 @@ images = false
 {run}"#
     ))
     .unwrap()
-}
-
-/// Steps `s` through its duration, summing the structure's work, and returns the budget.
-fn run_budget(s: &Scenario) -> (Simulation, icepd::sim::EnergyBudget) {
-    let mut sim = Simulation::new(s).unwrap();
-    let v: DVec3 = sim.structure.velocity;
-    let steps = (s.run.duration_s / sim.dt) as usize;
-    let mut work = 0.0;
-    for _ in 0..steps {
-        let f = sim.step();
-        work -= (f[0] * v.x + f[1] * v.y + f[2] * v.z) * sim.dt;
-    }
-    let b = sim.energy_budget(work);
-    (sim, b)
 }
 
 /// A uniaxial stretch ε = 1.5 s0 along x breaks the bonds whose direction has n_x² > 1/1.5

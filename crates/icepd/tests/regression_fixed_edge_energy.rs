@@ -5,9 +5,8 @@
 //! the boundary, not the ice. Now what the structure does to held particles is one term,
 //! `fixed_edges_j` (its share of the load's work, f·v_structure), and they enter neither the
 //! contact energy nor the other tallies.
-use glam::DVec3;
+mod common;
 use icepd::scenario::Scenario;
-use icepd::sim::Simulation;
 
 /// A cylinder (R = 0.5 m) driven at 2 m/s through a 2 × 3 × 0.6 m sheet whose far edge and
 /// sides are held (three layers deep, the default), into the far edge.
@@ -39,16 +38,7 @@ images = false
 
 #[test]
 fn the_structures_work_on_held_particles_is_booked_to_the_fixed_edges() {
-    let s = into_the_far_edge();
-    let mut sim = Simulation::new(&s).unwrap();
-    let v: DVec3 = sim.structure.velocity;
-    let steps = (s.run.duration_s / sim.dt) as usize;
-    let mut work = 0.0;
-    for _ in 0..steps {
-        let f = sim.step();
-        work -= (f[0] * v.x + f[1] * v.y + f[2] * v.z) * sim.dt;
-    }
-    let b = sim.energy_budget(work);
+    let (_, b) = common::run_budget(&into_the_far_edge());
     let d = b.dissipated.unwrap();
     let w = b.structure_work_j;
     eprintln!("{b:?}");

@@ -1,10 +1,14 @@
-//! Set-ups shared by the hull-contact regression tests.
+//! Set-ups shared by the hull-contact and energy-budget tests (not every test binary that
+//! includes this module uses each).
+#![allow(dead_code)]
 use glam::DVec3;
 use icepd::bodies::{Geometry, Shape, VerticalCylinder, VerticalCylinderConfig};
 use icepd::bonds::{PdBody, SurfaceCorrection};
 use icepd::contact::StructureParticles;
 use icepd::lattice::{Lattice, PartialVolume};
 use icepd::material::Pmb;
+use icepd::scenario::Scenario;
+use icepd::sim::{EnergyBudget, Simulation};
 
 /// A vertical cylinder of radius 2 m and height 4 m, its surface particles at spacing dx/2
 /// (each standing for spacing² × dx, as in the scenarios), and a one-particle ice body of
@@ -29,4 +33,18 @@ pub fn cylinder_rig(dx: f64) -> (Shape, StructureParticles, PdBody) {
         SurfaceCorrection::Off,
     );
     (shape, sp, body)
+}
+
+/// Steps `s` through its duration, summing the structure's work, and returns the budget.
+pub fn run_budget(s: &Scenario) -> (Simulation, EnergyBudget) {
+    let mut sim = Simulation::new(s).unwrap();
+    let v: DVec3 = sim.structure.velocity;
+    let steps = (s.run.duration_s / sim.dt) as usize;
+    let mut work = 0.0;
+    for _ in 0..steps {
+        let f = sim.step();
+        work -= (f[0] * v.x + f[1] * v.y + f[2] * v.z) * sim.dt;
+    }
+    let b = sim.energy_budget(work);
+    (sim, b)
 }
