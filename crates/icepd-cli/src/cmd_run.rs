@@ -195,6 +195,22 @@ pub fn check(a: &CheckArgs) -> Result<()> {
             describe_clearance(&r.fixed_edge_clearance)
         );
         println!(
+            "water: {:?} buoyancy; the sheet's characteristic length l = {:.3} m; added mass {}",
+            s.water.buoyancy,
+            r.characteristic_length_m,
+            if r.added_mass_kg_per_m2 > 0.0 {
+                format!(
+                    "{:.0} kg/m² (L = {} m, {:.1}× the ice's {:.0} kg/m²)",
+                    r.added_mass_kg_per_m2,
+                    s.water.added_mass_length_m,
+                    r.added_mass_kg_per_m2 / (s.ice.density_kg_m3 * s.ice.thickness_m),
+                    s.ice.density_kg_m3 * s.ice.thickness_m
+                )
+            } else {
+                "none".into()
+            }
+        );
+        println!(
             "time step: {:.4e} s (stable limit {:.4e} s); {} steps for {} s",
             r.dt_s, r.stable_dt_s, r.steps, s.run.duration_s
         );
@@ -475,6 +491,11 @@ pub fn run(a: &RunArgs) -> Result<()> {
                 let pc = |x: f64| 100.0 * x / e.structure_work_j;
                 let opt = |x: Option<f64>| x.map_or("?".into(), |x| format!("{:.0}%", pc(x)));
                 // The dissipating forces a scenario does not use tally exactly 0: left out.
+                let water_kinetic = if e.water_kinetic_j != 0.0 {
+                    format!(" + water's kinetic {:.0}%", pc(e.water_kinetic_j))
+                } else {
+                    String::new()
+                };
                 let dissipated: String = match e.dissipated {
                     None => " + dissipated ?".into(),
                     Some(d) => [
@@ -491,7 +512,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
                     .collect(),
                 };
                 tracing::info!(
-                    "    energy: structure's work {:.4e} J = kinetic {:.0}% + bonds {:.0}% + fracture {} + gravity and buoyancy {:.0}% + hull contact {} + ice-ice contact {:.0}%{dissipated} + rest {}",
+                    "    energy: structure's work {:.4e} J = kinetic {:.0}%{water_kinetic} + bonds {:.0}% + fracture {} + gravity and buoyancy {:.0}% + hull contact {} + ice-ice contact {:.0}%{dissipated} + rest {}",
                     e.structure_work_j,
                     pc(e.kinetic_j),
                     pc(e.bond_elastic_j),

@@ -27,6 +27,16 @@ pub struct Water {
     /// among the fragments (s of simulated time).
     #[serde(skip_serializing_if = "is_default_sheet_interval")]
     pub sheet_interval_s: f64,
+    /// For `hydrostatic`: the water's added mass under the intact sheet, as a length L (m):
+    /// ρ_w L per unit area of sheet, for vertical motion only ([`AddedMass`]); 0 = none (the
+    /// paper has none). The sheet's characteristic length l = (D/ρ_w g)^¼ is the physical
+    /// scale (`icepd check` prints it; docs/model.md, "Added mass of the water").
+    #[serde(skip_serializing_if = "is_zero")]
+    pub added_mass_length_m: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 /// The buoyancy model (`water.buoyancy`).
@@ -66,6 +76,7 @@ impl Default for Water {
             drag_coefficient: 0.0,
             buoyancy: Buoyancy::Eq9,
             sheet_interval_s: DEFAULT_SHEET_INTERVAL_S,
+            added_mass_length_m: 0.0,
         }
     }
 }
@@ -438,6 +449,69 @@ impl WaterFaces {
         let layer = self.nx * self.ny;
         self.flags[i] & BOTTOM_OPEN != 0 && (i < layer || self.flags[i - layer] & IN_SHEET == 0)
     }
+}
+
+/// The water's added mass under the intact sheet ([`Water::added_mass_length_m`]).
+///
+/// A floating sheet that deflects moves the water under it: for a deflection of wavenumber k
+/// on deep water, potential flow gives the pressure −ρ_w ẅ/k on its underside, an added mass
+/// ρ_w/k per unit area, and the sheet bends at the scale of its characteristic length l, so
+/// ρ_w l ≈ 15 times the ice's own mass for 0.5 m ice. Modelled locally, like the Winkler
+/// foundation: every particle of the intact sheet carries its column's share, so its vertical
+/// acceleration is f_z/(ρ_i + ρ_a) with ρ_a = ρ_w L/h (h the sheet's thickness). Broken pieces
+/// keep only their drag; horizontal motion moves no water.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AddedMass {
+    /// ρ_a, the added mass per unit volume of the sheet's particles (kg/m³).
+    pub density: f64,
+    /// ρ_i/(ρ_i + ρ_a), by which a sheet particle's vertical force density is scaled so that
+    /// the integrator's f/ρ_i is its acceleration.
+    pub force_scale: f64,
+}
+
+impl AddedMass {
+    /// For a sheet of `thickness` (m) and ice density `rho_ice`; None without added mass.
+    pub fn new(water: &Water, thickness: f64, rho_ice: f64) -> Option<Self> {
+        (water.added_mass_length_m > 0.0).then(|| {
+            let density = water.density * water.added_mass_length_m / thickness;
+            AddedMass {
+                density,
+                force_scale: rho_ice / (rho_ice + density),
+            }
+        })
+    }
+
+    /// Scales the vertical force density of every particle of the intact sheet by
+    /// [`AddedMass::force_scale`]. Call it once all forces of the step are in.
+    pub fn apply(&self, body: &mut PdBody, faces: &WaterFaces) {
+        let scale = self.force_scale as Real;
+        body.force[2]
+            .par_chunks_mut(WATER_CHUNK)
+            .zip(faces.flags.par_chunks(WATER_CHUNK))
+            .for_each(|(fz, fl)| {
+                for (f, &fl) in fz.iter_mut().zip(fl) {
+                    *f = if fl & IN_SHEET != 0 { *f * scale } else { *f };
+                }
+            });
+    }
+
+    /// Kinetic energy of the added mass (J): ½ ρ_a V v_z² over the particles of the sheet.
+    pub fn kinetic_energy(&self, body: &PdBody, faces: &WaterFaces) -> f64 {
+        let m = self.density * body.lattice.volume();
+        body.v[2]
+            .iter()
+            .zip(&faces.flags)
+            .filter(|(_, &fl)| fl & IN_SHEET != 0)
+            .map(|(&v, _)| 0.5 * m * (v as f64).powi(2))
+            .sum()
+    }
+}
+
+/// The sheet's characteristic length l = (D/(ρ_w g))^¼ (m), D = E h³/(12 (1 − ν²)) with the
+/// bond-based ν = 1/4: the length over which a floating sheet bends (Hetényi).
+pub fn characteristic_length(youngs_modulus: f64, thickness: f64, water: &Water) -> f64 {
+    let d = youngs_modulus * thickness.powi(3) / (12.0 * (1.0 - 0.0625));
+    (d / (water.density * water.gravity)).powf(0.25)
 }
 
 /// Net vertical force density (N/m³) on one particle of size `dx` centred at height `z` under

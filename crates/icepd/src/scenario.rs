@@ -645,6 +645,20 @@ impl Scenario {
                 "must be in [0, 10] (≈ 1 for a cube)",
             ));
         }
+        if !(w.added_mass_length_m.is_finite() && (0.0..=1000.0).contains(&w.added_mass_length_m)) {
+            return Err(bad(
+                "water.added_mass_length_m",
+                w.added_mass_length_m,
+                "must be in [0, 1000] m (0 = none; the sheet's characteristic length is the physical scale)",
+            ));
+        }
+        if w.added_mass_length_m > 0.0 && w.buoyancy != crate::forces::Buoyancy::Hydrostatic {
+            return Err(bad(
+                "water.added_mass_length_m",
+                w.added_mass_length_m,
+                "needs water.buoyancy = \"hydrostatic\" (the added mass is the intact sheet's), or 0",
+            ));
+        }
         if w.density <= i.density_kg_m3 {
             return Err(bad(
                 "water.density",

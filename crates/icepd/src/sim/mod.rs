@@ -57,6 +57,9 @@ pub struct Simulation {
     pub exposure: Option<forces::Exposure>,
     /// The intact sheet and its wet bottom faces, for the hydrostatic buoyancy (None with Eq. 9).
     pub water_faces: Option<forces::WaterFaces>,
+    /// The water's added mass under the intact sheet (`water.added_mass_length_m`; None
+    /// without it).
+    pub added_mass: Option<forces::AddedMass>,
     /// The last step's second half kick has not been applied yet
     /// ([`Simulation::step_deferring_kick`]): `ice.v` is the mid-step velocity until
     /// [`Simulation::finish_kick`] or the next step.
@@ -134,6 +137,10 @@ pub struct EnergyBudget {
     pub structure_work_j: f64,
     /// Kinetic energy of the ice.
     pub kinetic_j: f64,
+    /// Kinetic energy of the water's added mass under the intact sheet
+    /// ([`forces::AddedMass`]); 0 without it. A piece that breaks off the sheet leaves its
+    /// share behind: that jump is in the rest.
+    pub water_kinetic_j: f64,
     /// Elastic energy held by the intact bonds.
     pub bond_elastic_j: f64,
     /// Elastic energy the bonds held when they broke: the fracture energy of the model.
@@ -154,7 +161,7 @@ pub struct EnergyBudget {
     /// from a checkpoint of format 1, 2 or 3).
     #[serde(flatten)]
     pub dissipated: Option<Dissipated>,
-    /// The rest, W − K − U_bonds − E_fracture − U_water − U_contact − U_ice_contact −
+    /// The rest, W − K − K_water − U_bonds − E_fracture − U_water − U_contact − U_ice_contact −
     /// dissipated: the jumps of the water's law (fragments leaving the
     /// hydrostatic sheet), what the surface-particle hull makes (its force is not a gradient,
     /// and its contact energy is not counted) and the integration error. A few per cent of W
@@ -205,6 +212,12 @@ pub struct Resolved {
     pub structure_start_x_m: f64,
     /// How near the structure comes to each fixed edge zone (`ice.fixed_edges`).
     pub fixed_edge_clearance: Vec<EdgeClearance>,
+    /// The sheet's characteristic length l = (D/ρ_w g)^¼ (m), the scale over which it bends;
+    /// the physical scale of `water.added_mass_length_m`.
+    pub characteristic_length_m: f64,
+    /// The water's added mass under the intact sheet per unit area (kg/m²), 0 without it,
+    /// against the ice's own ρ_i h.
+    pub added_mass_kg_per_m2: f64,
 }
 
 /// The gap between the structure and one fixed edge zone (the `ice.boundary_layers` held
@@ -403,6 +416,7 @@ impl Simulation {
             timings: StepTimings::default(),
             exposure,
             water_faces,
+            added_mass: forces::AddedMass::new(&s.water, s.ice.thickness_m, s.ice.density_kg_m3),
             kick_pending: false,
             fracture_j: 0.0,
             dissipated: Dissipated::default(),
@@ -438,6 +452,13 @@ impl Simulation {
             fixed_particles: self.bc.group.iter().filter(|g| **g != 0).count(),
             structure_start_x_m: self.structure.position.x,
             fixed_edge_clearance: self.fixed_edge_clearance(),
+            characteristic_length_m: forces::characteristic_length(
+                self.ice.pmb.youngs_modulus,
+                self.scenario.ice.thickness_m,
+                &self.scenario.water,
+            ),
+            added_mass_kg_per_m2: self.scenario.water.density
+                * self.scenario.water.added_mass_length_m,
         }
     }
 
@@ -548,6 +569,11 @@ impl Simulation {
         );
         let t3 = Instant::now();
         let (t4, t5) = self.contact_forces();
+        // Last: the added mass turns the sheet's forces into its accelerations.
+        if let (Some(a), Some(w)) = (&self.added_mass, &self.water_faces) {
+            a.apply(&mut self.ice, w);
+        }
+        let t6 = Instant::now();
         let hull = self.structure_contact.power;
         let d = &mut self.dissipated;
         d.water_drag_j += water.drag_w * dt;
@@ -560,7 +586,7 @@ impl Simulation {
         let tm = &mut self.timings;
         tm.integrate_s += (t1 - t0).as_secs_f64();
         tm.bonds_s += (t2 - t1).as_secs_f64();
-        tm.body_forces_s += (t3 - t2).as_secs_f64();
+        tm.body_forces_s += (t3 - t2 + (t6 - t5)).as_secs_f64();
         tm.structure_contact_s += (t4 - t3).as_secs_f64();
         tm.ice_contact_s += (t5 - t4).as_secs_f64();
         self.load
@@ -584,6 +610,10 @@ impl Simulation {
             "energy_budget with a half kick pending: call finish_kick first"
         );
         let kinetic_j = self.ice.kinetic_energy();
+        let water_kinetic_j = match (&self.added_mass, &self.water_faces) {
+            (Some(a), Some(w)) => a.kinetic_energy(&self.ice, w),
+            _ => 0.0,
+        };
         let bond_elastic_j = self.ice.elastic_energy();
         let water_potential_j = forces::water_potential_energy(
             &self.ice,
@@ -607,6 +637,7 @@ impl Simulation {
         EnergyBudget {
             structure_work_j,
             kinetic_j,
+            water_kinetic_j,
             bond_elastic_j,
             fracture_j,
             water_potential_j,
@@ -616,6 +647,7 @@ impl Simulation {
             remainder_j: fracture_j.zip(dissipated).map(|(f, d)| {
                 structure_work_j
                     - kinetic_j
+                    - water_kinetic_j
                     - bond_elastic_j
                     - f
                     - water_potential_j

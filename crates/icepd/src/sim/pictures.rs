@@ -242,6 +242,7 @@ pub(super) fn plot_energy(dir: &Path) -> Result<(), SimError> {
     let label = |name: &'static str| match name {
         "structure_work_j" => "structure's work W",
         "kinetic_j" => "kinetic",
+        "water_kinetic_j" => "water's kinetic (added mass)",
         "bond_elastic_j" => "bonds",
         "fracture_j" => "fracture",
         "water_potential_j" => "gravity and buoyancy",

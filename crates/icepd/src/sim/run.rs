@@ -112,11 +112,12 @@ const LOAD_COLUMNS: [&str; 7] = [
 
 /// Columns of `energy.csv`: the energy budget ([`EnergyBudget`]) at each log line; NaN where a
 /// term is not known (a run resumed from an older checkpoint).
-pub const ENERGY_COLUMNS: [&str; 16] = [
+pub const ENERGY_COLUMNS: [&str; 17] = [
     "t_s",
     "step",
     "structure_work_j",
     "kinetic_j",
+    "water_kinetic_j",
     "bond_elastic_j",
     "fracture_j",
     "water_potential_j",
@@ -132,7 +133,7 @@ pub const ENERGY_COLUMNS: [&str; 16] = [
 ];
 
 /// One row of `energy.csv`.
-fn energy_row(time: f64, step: u64, e: &EnergyBudget) -> [f64; 16] {
+fn energy_row(time: f64, step: u64, e: &EnergyBudget) -> [f64; 17] {
     let d = e.dissipated.unwrap_or(Dissipated::UNKNOWN);
     let known = |x: Option<f64>| x.unwrap_or(f64::NAN);
     [
@@ -140,6 +141,7 @@ fn energy_row(time: f64, step: u64, e: &EnergyBudget) -> [f64; 16] {
         step as f64,
         e.structure_work_j,
         e.kinetic_j,
+        e.water_kinetic_j,
         e.bond_elastic_j,
         known(e.fracture_j),
         e.water_potential_j,

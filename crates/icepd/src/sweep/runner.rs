@@ -145,6 +145,8 @@ struct SummaryFields {
 struct EnergyFields {
     structure_work_j: Option<f64>,
     kinetic_j: Option<f64>,
+    #[serde(default)]
+    water_kinetic_j: Option<f64>,
     bond_elastic_j: Option<f64>,
     fracture_j: Option<f64>,
     water_potential_j: Option<f64>,
@@ -179,7 +181,8 @@ impl EnergyFields {
         let sum = |v: &[Option<f64>]| v.iter().map(|x| f(*x)).sum::<f64>();
         [
             w,
-            share(f(self.kinetic_j)),
+            // The ice's and, with added mass, the water's (0 in summaries before it).
+            share(f(self.kinetic_j) + self.water_kinetic_j.unwrap_or(0.0)),
             share(f(self.bond_elastic_j)),
             share(f(self.fracture_j)),
             share(f(self.water_potential_j)),

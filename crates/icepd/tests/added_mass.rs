@@ -1,0 +1,163 @@
+//! The water's added mass under the intact sheet (`water.added_mass_length_m`): a free sheet
+//! pushed down and let go heaves on its Winkler foundation ρ_w g with the period
+//! 2π √((ρ_i h + ρ_w L)/(ρ_w g)) of a mass on a spring, the water's mass ρ_w L per unit area
+//! added to the ice's; the energy that leaves the ice's motion is the water's kinetic energy.
+use icepd::bonds::Real;
+use icepd::scenario::Scenario;
+use icepd::sim::Simulation;
+
+const THICKNESS: f64 = 0.5;
+const SINK: f64 = 0.02;
+
+fn sheet(added_mass_length_m: f64, duration_s: f64) -> Scenario {
+    Scenario::from_toml(&format!(
+        r#"
+title = "heaving sheet"
+[ice]
+length_m = 3.0
+width_m = 3.0
+thickness_m = {THICKNESS}
+layers = 2
+fixed_edges = []
+[water]
+buoyancy = "hydrostatic"
+added_mass_length_m = {added_mass_length_m}
+[structure]
+speed_m_per_s = 0.01
+start_gap_m = 50.0
+[structure.shape]
+kind = "vertical_cylinder"
+radius_m = 0.5
+height_m = 3.0
+[run]
+duration_s = {duration_s}
+snapshot_interval_s = 0.0
+vtk = false
+images = false
+"#
+    ))
+    .unwrap()
+}
+
+fn mean_uz(sim: &Simulation) -> f64 {
+    sim.ice.u[2].iter().map(|u| *u as f64).sum::<f64>() / sim.ice.len() as f64
+}
+
+/// The sheet let go `SINK` below its draft: the period of its heave (s), from the times its
+/// mean displacement first crosses zero upwards and then comes back to its lowest, and the
+/// largest relative drift of the energy K + K_water + U_water + U_bonds over the run.
+fn heave(added_mass_length_m: f64) -> (f64, f64) {
+    let s = sheet(added_mass_length_m, 10.0);
+    let mut sim = Simulation::new(&s).unwrap();
+    sim.ice.u[2].iter_mut().for_each(|u| *u = -SINK as Real);
+    let e0 = sim.energy_budget(0.0);
+    let energy = |b: &icepd::sim::EnergyBudget| {
+        b.kinetic_j + b.water_kinetic_j + b.water_potential_j + b.bond_elastic_j
+    };
+    let start = energy(&e0);
+    assert!(start > 0.0);
+    let (mut prev, mut t_up, mut drift) = (mean_uz(&sim), None::<f64>, 0.0f64);
+    let mut t_low = None;
+    // Linear interpolation of the crossing between two steps.
+    while sim.time < 10.0 {
+        sim.step();
+        let u = mean_uz(&sim);
+        if sim.step % 200 == 0 {
+            drift = drift.max((energy(&sim.energy_budget(0.0)) - start).abs() / start);
+        }
+        if t_up.is_none() && prev < 0.0 && u >= 0.0 {
+            t_up = Some(sim.time - sim.dt * u / (u - prev));
+        } else if t_up.is_some() && prev > 0.0 && u <= 0.0 {
+            // Down-crossing: half a period after the up-crossing.
+            t_low = Some(sim.time - sim.dt * u / (u - prev));
+            break;
+        }
+        prev = u;
+    }
+    let half = t_low.expect("the sheet came back down") - t_up.expect("the sheet rose");
+    (2.0 * half, drift)
+}
+
+fn spring_period(added_mass_length_m: f64) -> f64 {
+    let s = sheet(added_mass_length_m, 1.0);
+    let (rho_i, rho_w, g) = (s.ice.density_kg_m3, s.water.density, s.water.gravity);
+    2.0 * std::f64::consts::PI
+        * ((rho_i * THICKNESS + rho_w * added_mass_length_m) / (rho_w * g)).sqrt()
+}
+
+#[test]
+fn a_heaving_sheet_carries_the_waters_added_mass() {
+    for length in [0.0, 1.0] {
+        let (period, drift) = heave(length);
+        let theory = spring_period(length);
+        let err = period / theory - 1.0;
+        eprintln!(
+            "L = {length} m: heave period {period:.4} s, theory {theory:.4} s, energy drift {:.3}%",
+            100.0 * drift
+        );
+        assert!(
+            err.abs() < 0.02,
+            "L = {length} m: heave period {period:.4} s, mass on a spring {theory:.4} s ({:+.2}%)",
+            100.0 * err
+        );
+        assert!(
+            drift < 0.02,
+            "L = {length} m: the energy drifted by {:.2}%",
+            100.0 * drift
+        );
+    }
+}
+
+#[test]
+fn the_waters_kinetic_energy_is_counted_and_ice_at_rest_has_none() {
+    let mut sim = Simulation::new(&sheet(1.0, 1.0)).unwrap();
+    assert_eq!(sim.energy_budget(0.0).water_kinetic_j, 0.0);
+    sim.ice.u[2].iter_mut().for_each(|u| *u = -SINK as Real);
+    // A quarter of the period: the sheet passes its draft at full speed.
+    let quarter = spring_period(1.0) / 4.0;
+    while sim.time < quarter {
+        sim.step();
+    }
+    let b = sim.energy_budget(0.0);
+    // K_water/K = ρ_a/ρ_i = ρ_w L/(ρ_i h) for a sheet moving as one.
+    let ratio = b.water_kinetic_j / b.kinetic_j;
+    let s = sheet(1.0, 1.0);
+    let expected = s.water.density * 1.0 / (s.ice.density_kg_m3 * THICKNESS);
+    assert!(
+        (ratio / expected - 1.0).abs() < 0.02,
+        "K_water/K = {ratio:.4}, ρ_w L/(ρ_i h) = {expected:.4}"
+    );
+}
+
+#[test]
+fn added_mass_without_the_hydrostatic_sheet_is_refused() {
+    let text = r#"
+title = "t"
+[ice]
+length_m = 3.0
+width_m = 3.0
+thickness_m = 0.5
+layers = 2
+[water]
+added_mass_length_m = 5.0
+[structure]
+speed_m_per_s = 0.01
+[structure.shape]
+kind = "vertical_cylinder"
+radius_m = 0.5
+height_m = 3.0
+"#;
+    let e = Scenario::from_toml(text).and_then(|s| s.validate().map(|_| s));
+    let msg = format!("{}", e.err().expect("refused"));
+    assert!(
+        msg.contains("water.added_mass_length_m") && msg.contains("hydrostatic"),
+        "{msg}"
+    );
+    let negative = text.replace(
+        "added_mass_length_m = 5.0",
+        "added_mass_length_m = -1.0\nbuoyancy = \"hydrostatic\"",
+    );
+    let e = Scenario::from_toml(&negative).and_then(|s| s.validate().map(|_| s));
+    let msg = format!("{}", e.err().expect("refused"));
+    assert!(msg.contains("water.added_mass_length_m = -1"), "{msg}");
+}
