@@ -454,6 +454,21 @@ fn results_are_bitwise_independent_of_the_thread_count() {
     assert!(a.bonds_broken() < total / 2);
     assert_bitwise_equal(&a, &b, "1 and 2 threads");
     assert_eq!(a.damage(), b.damage());
+    // The elastic energy is summed in parallel too: the same bits on 1 and 2 threads.
+    let energy = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| a.elastic_energy())
+    };
+    let (e1, e2) = (energy(1), energy(2));
+    assert_eq!(
+        e1.to_bits(),
+        e2.to_bits(),
+        "elastic energy {e1} J and {e2} J"
+    );
+    assert!(e1 > 0.0);
 }
 
 /// The fields of two bodies are the same bit for bit (`what` names the comparison).

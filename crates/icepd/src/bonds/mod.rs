@@ -453,24 +453,30 @@ impl PdBody {
 
     /// Calls `f(oi, i, j)` for every unique bond present in the reference configuration.
     pub fn for_each_bond(&self, mut f: impl FnMut(usize, usize, usize)) {
+        for oi in 0..self.offsets.len() {
+            self.for_each_bond_of(oi, &mut f);
+        }
+    }
+
+    /// [`PdBody::for_each_bond`] for the bonds of offset `oi` alone, in the same order.
+    pub fn for_each_bond_of(&self, oi: usize, mut f: impl FnMut(usize, usize, usize)) {
         let l = &self.lattice;
-        for (oi, o) in self.offsets.iter().enumerate() {
-            for iz in 0..l.nz {
-                let jz = iz as i64 + o.d[2] as i64;
-                if jz < 0 || jz >= l.nz as i64 {
+        let o = &self.offsets[oi];
+        for iz in 0..l.nz {
+            let jz = iz as i64 + o.d[2] as i64;
+            if jz < 0 || jz >= l.nz as i64 {
+                continue;
+            }
+            for iy in 0..l.ny {
+                let jy = iy + o.d[1] as usize;
+                if jy >= l.ny {
                     continue;
                 }
-                for iy in 0..l.ny {
-                    let jy = iy + o.d[1] as usize;
-                    if jy >= l.ny {
-                        continue;
-                    }
-                    let (lo, hi) = x_range(l.nx, o.d[0]);
-                    for ix in lo..hi {
-                        let i = l.index(ix, iy, iz);
-                        let j = l.index((ix as i64 + o.d[0] as i64) as usize, jy, jz as usize);
-                        f(oi, i, j);
-                    }
+                let (lo, hi) = x_range(l.nx, o.d[0]);
+                for ix in lo..hi {
+                    let i = l.index(ix, iy, iz);
+                    let j = l.index((ix as i64 + o.d[0] as i64) as usize, jy, jz as usize);
+                    f(oi, i, j);
                 }
             }
         }
@@ -619,19 +625,26 @@ impl PdBody {
         (y2.sqrt() - o.len) / o.len
     }
 
-    /// Elastic energy (J): Σ over intact bonds of ½ c_ij s² |ξ| V².
+    /// Elastic energy (J): Σ over intact bonds of ½ c_ij s² |ξ| V². One task per offset, the
+    /// offsets' sums added in their order: the same bits on any number of threads.
     pub fn elastic_energy(&self) -> f64 {
         let vol = self.lattice.volume();
         let c = self.micro_modulus;
         let half = &self.stencil.half;
-        let mut e = 0.0;
-        self.for_each_bond(|oi, i, j| {
-            if self.is_alive(oi, i) {
-                let s = self.stretch(oi, i, j);
-                e += 0.5 * c * self.bond_factor(oi, i, j) * s * s * half[oi].len * vol * vol;
-            }
-        });
-        e
+        let per_offset: Vec<f64> = (0..self.offsets.len())
+            .into_par_iter()
+            .map(|oi| {
+                let mut e = 0.0;
+                self.for_each_bond_of(oi, |oi, i, j| {
+                    if self.is_alive(oi, i) {
+                        let s = self.stretch(oi, i, j);
+                        e += 0.5 * c * self.bond_factor(oi, i, j) * s * s;
+                    }
+                });
+                e * half[oi].len * vol * vol
+            })
+            .collect();
+        per_offset.iter().sum()
     }
 
     /// Elastic energy (J) the bonds `broken_pairs[from..]` held at the current displacements,
