@@ -200,9 +200,10 @@ pub fn check(a: &CheckArgs) -> Result<()> {
             r.characteristic_length_m,
             if r.added_mass_kg_per_m2 > 0.0 {
                 format!(
-                    "{:.0} kg/m² (L = {} m, {:.1}× the ice's {:.0} kg/m²)",
+                    "{:.0} kg/m² (L = {} l = {:.3} m, {:.1}× the ice's {:.0} kg/m²)",
                     r.added_mass_kg_per_m2,
-                    s.water.added_mass_length_m,
+                    s.water.added_mass_factor,
+                    r.added_mass_kg_per_m2 / s.water.density,
                     r.added_mass_kg_per_m2 / (s.ice.density_kg_m3 * s.ice.thickness_m),
                     s.ice.density_kg_m3 * s.ice.thickness_m
                 )
@@ -505,6 +506,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
                         ("hull friction", d.hull_friction_j),
                         ("rebound limit", d.hull_rebound_j),
                         ("fixed edges", d.fixed_edges_j),
+                        ("added mass shed", d.added_mass_shed_j),
                     ]
                     .iter()
                     .filter(|(_, x)| *x != 0.0)

@@ -30,7 +30,7 @@ pub const MAGIC: [u8; 8] = *b"ICEPDCKP";
 /// the energy of the bonds broken so far (one f64) to version 1's payload; version 3 the
 /// energy drag, damping, crushing, hull friction and the rebound limit dissipated (five f64);
 /// version 4 the structure's work on the fixed edges' held particles (one f64).
-pub const VERSION: u32 = 4;
+pub const VERSION: u32 = 5;
 /// The oldest version this build still reads (a version-1 checkpoint resumes with the broken
 /// bonds' energy unknown, versions 1 to 3 with the dissipated energy unknown).
 pub const OLDEST_READABLE: u32 = 1;

@@ -27,12 +27,12 @@ pub struct Water {
     /// among the fragments (s of simulated time).
     #[serde(skip_serializing_if = "is_default_sheet_interval")]
     pub sheet_interval_s: f64,
-    /// For `hydrostatic`: the water's added mass under the intact sheet, as a length L (m):
-    /// ρ_w L per unit area of sheet, for vertical motion only ([`AddedMass`]); 0 = none (the
-    /// paper has none). The sheet's characteristic length l = (D/ρ_w g)^¼ is the physical
-    /// scale (`icepd check` prints it; docs/model.md, "Added mass of the water").
+    /// For `hydrostatic`: the water's added mass under the intact sheet, ρ_w L per unit area
+    /// for vertical motion only ([`AddedMass`]), with L this factor times the sheet's
+    /// characteristic length l = (D/ρ_w g)^¼ (`icepd check` prints both; docs/model.md,
+    /// "Added mass of the water"); 0 = none (the paper has none).
     #[serde(skip_serializing_if = "is_zero")]
-    pub added_mass_length_m: f64,
+    pub added_mass_factor: f64,
 }
 
 fn is_zero(v: &f64) -> bool {
@@ -76,7 +76,7 @@ impl Default for Water {
             drag_coefficient: 0.0,
             buoyancy: Buoyancy::Eq9,
             sheet_interval_s: DEFAULT_SHEET_INTERVAL_S,
-            added_mass_length_m: 0.0,
+            added_mass_factor: 0.0,
         }
     }
 }
@@ -334,6 +334,14 @@ pub fn water_potential_energy(
     e * vol
 }
 
+/// What [`WaterFaces::find_sheet`] changed: particles that left the intact sheet (a piece
+/// broke off) and particles that joined it.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SheetChange {
+    pub left: Vec<u32>,
+    pub joined: Vec<u32>,
+}
+
 /// Which particles belong to the intact sheet and which of them have water under them, for
 /// [`Buoyancy::Hydrostatic`], one byte each.
 #[derive(Clone, Debug, Default)]
@@ -382,7 +390,8 @@ impl WaterFaces {
         if self.seen > body.broken_pairs.len() {
             // The body was restored from a checkpoint: start again from its list.
             let mut w = WaterFaces::new(body, std::mem::take(&mut self.fixed));
-            w.find_sheet(body);
+            // The sheet as the checkpoint left it: no particle leaves it by this search.
+            let _ = w.find_sheet(body);
             *self = w;
             return;
         }
@@ -401,8 +410,10 @@ impl WaterFaces {
     }
 
     /// Finds the intact sheet again among the fragments (connected components of intact
-    /// bonds): the one that holds a fixed particle, else the largest.
-    pub fn find_sheet(&mut self, body: &PdBody) {
+    /// bonds): the one that holds a fixed particle, else the largest. Returns the particles
+    /// that left it and those that joined it, in index order.
+    pub fn find_sheet(&mut self, body: &PdBody) -> SheetChange {
+        let mut change = SheetChange::default();
         let (id, sizes) = crate::analysis::fragments(body);
         let mut sheet = vec![false; sizes.len()];
         for &p in &self.fixed {
@@ -415,14 +426,22 @@ impl WaterFaces {
                 sheet[big] = true;
             }
         }
-        for (f, &c) in self.flags.iter_mut().zip(&id) {
+        for (i, (f, &c)) in self.flags.iter_mut().zip(&id).enumerate() {
+            let was = *f & IN_SHEET != 0;
             if sheet[c as usize] {
                 *f |= IN_SHEET;
+                if !was {
+                    change.joined.push(i as u32);
+                }
             } else {
                 *f &= !IN_SHEET;
+                if was {
+                    change.left.push(i as u32);
+                }
             }
         }
         self.refresh_wet();
+        change
     }
 
     /// Sets every particle's WET_BOTTOM flag from the other two.
@@ -451,7 +470,7 @@ impl WaterFaces {
     }
 }
 
-/// The water's added mass under the intact sheet ([`Water::added_mass_length_m`]).
+/// The water's added mass under the intact sheet ([`Water::added_mass_factor`]).
 ///
 /// A floating sheet that deflects moves the water under it: for a deflection of wavenumber k
 /// on deep water, potential flow gives the pressure −ρ_w ẅ/k on its underside, an added mass
@@ -462,6 +481,8 @@ impl WaterFaces {
 /// keep only their drag; horizontal motion moves no water.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AddedMass {
+    /// L (m): ρ_w L per unit area of sheet.
+    pub length: f64,
     /// ρ_a, the added mass per unit volume of the sheet's particles (kg/m³).
     pub density: f64,
     /// ρ_i/(ρ_i + ρ_a), by which a sheet particle's vertical force density is scaled so that
@@ -470,11 +491,15 @@ pub struct AddedMass {
 }
 
 impl AddedMass {
-    /// For a sheet of `thickness` (m) and ice density `rho_ice`; None without added mass.
-    pub fn new(water: &Water, thickness: f64, rho_ice: f64) -> Option<Self> {
-        (water.added_mass_length_m > 0.0).then(|| {
-            let density = water.density * water.added_mass_length_m / thickness;
+    /// For a sheet of `thickness` (m), Young's modulus (Pa) and ice density `rho_ice`; None
+    /// without added mass.
+    pub fn new(water: &Water, thickness: f64, youngs_modulus: f64, rho_ice: f64) -> Option<Self> {
+        (water.added_mass_factor > 0.0).then(|| {
+            let length =
+                water.added_mass_factor * characteristic_length(youngs_modulus, thickness, water);
+            let density = water.density * length / thickness;
             AddedMass {
+                length,
                 density,
                 force_scale: rho_ice / (rho_ice + density),
             }
@@ -493,6 +518,19 @@ impl AddedMass {
                     *f = if fl & IN_SHEET != 0 { *f * scale } else { *f };
                 }
             });
+    }
+
+    /// The kinetic energy of the added mass the sheet's `change` shed (J): ½ ρ_a V v_z² of
+    /// the particles that left it less that of those that joined it. A piece that breaks off
+    /// keeps no added mass, so the water's motion under it is lost to the model there.
+    pub fn shed_energy(&self, body: &PdBody, change: &SheetChange) -> f64 {
+        let m = self.density * body.lattice.volume();
+        let k = |ids: &[u32]| -> f64 {
+            ids.iter()
+                .map(|&i| 0.5 * m * (body.v[2][i as usize] as f64).powi(2))
+                .sum()
+        };
+        k(&change.left) - k(&change.joined)
     }
 
     /// Kinetic energy of the added mass (J): ½ ρ_a V v_z² over the particles of the sheet.

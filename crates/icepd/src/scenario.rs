@@ -645,17 +645,17 @@ impl Scenario {
                 "must be in [0, 10] (≈ 1 for a cube)",
             ));
         }
-        if !(w.added_mass_length_m.is_finite() && (0.0..=1000.0).contains(&w.added_mass_length_m)) {
+        if !(w.added_mass_factor.is_finite() && (0.0..=10.0).contains(&w.added_mass_factor)) {
             return Err(bad(
-                "water.added_mass_length_m",
-                w.added_mass_length_m,
-                "must be in [0, 1000] m (0 = none; the sheet's characteristic length is the physical scale)",
+                "water.added_mass_factor",
+                w.added_mass_factor,
+                "must be in [0, 10] (0 = none; 1 = the sheet's characteristic length)",
             ));
         }
-        if w.added_mass_length_m > 0.0 && w.buoyancy != crate::forces::Buoyancy::Hydrostatic {
+        if w.added_mass_factor > 0.0 && w.buoyancy != crate::forces::Buoyancy::Hydrostatic {
             return Err(bad(
-                "water.added_mass_length_m",
-                w.added_mass_length_m,
+                "water.added_mass_factor",
+                w.added_mass_factor,
                 "needs water.buoyancy = \"hydrostatic\" (the added mass is the intact sheet's), or 0",
             ));
         }

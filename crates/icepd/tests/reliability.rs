@@ -350,8 +350,9 @@ fn run_record_and_resolved_scenario_are_written() {
     assert_eq!(back.physics_hash(), s.physics_hash());
 }
 
-/// Checkpoints of the older formats resume: format 1 (no fracture tally) and format 2 (no
-/// dissipation tallies) give the same loads, with what they did not carry reported unknown.
+/// Checkpoints of the older formats resume: format 1 (no fracture tally), 2 (no dissipation
+/// tallies), 3 (no fixed edges' tally) and 4 (no added mass shed) give the same loads, with
+/// what they did not carry reported unknown (format 4's shed is 0: it had no added mass).
 #[test]
 fn older_checkpoints_resume_with_what_they_lacked_unknown() {
     let s = scenario("");
@@ -368,10 +369,10 @@ fn older_checkpoints_resume_with_what_they_lacked_unknown() {
         "{:?}",
         full.energy
     );
-    // Format 4 appends the fixed edges' tally to format 3, which appends the five dissipation
-    // tallies to format 2, which appends the fracture tally to format 1: each older payload is
-    // the current one without its tail.
-    for (version, tail) in [(1u32, 7 * 8), (2, 6 * 8), (3, 8)] {
+    // Format 5 appends the added mass shed to format 4, which appends the fixed edges' tally
+    // to format 3, which appends the five dissipation tallies to format 2, which appends the
+    // fracture tally to format 1: each older payload is the current one without its tail.
+    for (version, tail) in [(1u32, 8 * 8), (2, 7 * 8), (3, 2 * 8), (4, 8)] {
         let dir = tempdir(&format!("v{version}-parts"));
         run_until(&s, &dir, Some(120), false);
         let ckpt = dir.join(CHECKPOINT_FILE);
@@ -394,8 +395,14 @@ fn older_checkpoints_resume_with_what_they_lacked_unknown() {
         } else {
             assert_eq!(resumed.energy.fracture_j, full.energy.fracture_j);
         }
-        assert_eq!(resumed.energy.dissipated, None);
-        assert_eq!(resumed.energy.remainder_j, None);
+        if version == 4 {
+            // Format 4 came before the added mass: nothing was shed, the rest is known.
+            assert_eq!(resumed.energy.dissipated, full.energy.dissipated);
+            assert_eq!(resumed.energy.remainder_j, full.energy.remainder_j);
+        } else {
+            assert_eq!(resumed.energy.dissipated, None);
+            assert_eq!(resumed.energy.remainder_j, None);
+        }
         assert_eq!(resumed.energy.kinetic_j, full.energy.kinetic_j);
         assert_eq!(
             resumed.energy.structure_contact_j,

@@ -57,7 +57,7 @@ pub struct Simulation {
     pub exposure: Option<forces::Exposure>,
     /// The intact sheet and its wet bottom faces, for the hydrostatic buoyancy (None with Eq. 9).
     pub water_faces: Option<forces::WaterFaces>,
-    /// The water's added mass under the intact sheet (`water.added_mass_length_m`; None
+    /// The water's added mass under the intact sheet (`water.added_mass_factor`; None
     /// without it).
     pub added_mass: Option<forces::AddedMass>,
     /// The last step's second half kick has not been applied yet
@@ -94,6 +94,9 @@ pub struct Dissipated {
     /// which cannot give way: a boundary, not ice; non-zero only once the structure reaches a
     /// held edge ([`contact::HullPower::held_w`]).
     pub fixed_edges_j: f64,
+    /// The kinetic energy of the water's added mass that pieces breaking off the intact sheet
+    /// left behind (`water.added_mass_factor`; [`forces::AddedMass::shed_energy`]).
+    pub added_mass_shed_j: f64,
 }
 
 impl Dissipated {
@@ -104,9 +107,10 @@ impl Dissipated {
         hull_friction_j: f64::NAN,
         hull_rebound_j: f64::NAN,
         fixed_edges_j: f64::NAN,
+        added_mass_shed_j: f64::NAN,
     };
 
-    /// The sum of the six.
+    /// The sum of the seven.
     pub fn total_j(&self) -> f64 {
         self.water_drag_j
             + self.water_damping_j
@@ -114,10 +118,11 @@ impl Dissipated {
             + self.hull_friction_j
             + self.hull_rebound_j
             + self.fixed_edges_j
+            + self.added_mass_shed_j
     }
 
-    /// The five of checkpoint format 3, then the one format 4 added.
-    fn fields_mut(&mut self) -> [&mut f64; 6] {
+    /// The five of checkpoint format 3, then the one format 4 added, then format 5's.
+    fn fields_mut(&mut self) -> [&mut f64; 7] {
         [
             &mut self.water_drag_j,
             &mut self.water_damping_j,
@@ -125,6 +130,7 @@ impl Dissipated {
             &mut self.hull_friction_j,
             &mut self.hull_rebound_j,
             &mut self.fixed_edges_j,
+            &mut self.added_mass_shed_j,
         ]
     }
 }
@@ -213,7 +219,7 @@ pub struct Resolved {
     /// How near the structure comes to each fixed edge zone (`ice.fixed_edges`).
     pub fixed_edge_clearance: Vec<EdgeClearance>,
     /// The sheet's characteristic length l = (D/ρ_w g)^¼ (m), the scale over which it bends;
-    /// the physical scale of `water.added_mass_length_m`.
+    /// `water.added_mass_factor` is L/l.
     pub characteristic_length_m: f64,
     /// The water's added mass under the intact sheet per unit area (kg/m²), 0 without it,
     /// against the ice's own ρ_i h.
@@ -416,7 +422,12 @@ impl Simulation {
             timings: StepTimings::default(),
             exposure,
             water_faces,
-            added_mass: forces::AddedMass::new(&s.water, s.ice.thickness_m, s.ice.density_kg_m3),
+            added_mass: forces::AddedMass::new(
+                &s.water,
+                s.ice.thickness_m,
+                s.ice.youngs_modulus_pa,
+                s.ice.density_kg_m3,
+            ),
             kick_pending: false,
             fracture_j: 0.0,
             dissipated: Dissipated::default(),
@@ -457,8 +468,9 @@ impl Simulation {
                 self.scenario.ice.thickness_m,
                 &self.scenario.water,
             ),
-            added_mass_kg_per_m2: self.scenario.water.density
-                * self.scenario.water.added_mass_length_m,
+            added_mass_kg_per_m2: self
+                .added_mass
+                .map_or(0.0, |a| self.scenario.water.density * a.length),
         }
     }
 
@@ -553,7 +565,10 @@ impl Simulation {
         if let Some(w) = &mut self.water_faces {
             w.take_broken(&self.ice);
             if self.step.is_multiple_of(every) {
-                w.find_sheet(&self.ice);
+                let change = w.find_sheet(&self.ice);
+                if let Some(a) = &self.added_mass {
+                    self.dissipated.added_mass_shed_j += a.shed_energy(&self.ice, &change);
+                }
             }
         }
         if let Some(e) = &mut self.exposure {

@@ -254,6 +254,7 @@ pub(super) fn plot_energy(dir: &Path) -> Result<(), SimError> {
         "hull_friction_j" => "hull friction",
         "hull_rebound_j" => "rebound limit",
         "fixed_edges_j" => "fixed edges",
+        "added_mass_shed_j" => "added mass shed",
         "remainder_j" => "rest",
         other => other,
     };

@@ -170,7 +170,7 @@ pub(super) fn write_checkpoint(
         st.write(e)?;
         // Format 2.
         e.f64(sim.fracture_j)?;
-        // Formats 3 (the first five) and 4 (the fixed edges' share).
+        // Formats 3 (the first five), 4 (the fixed edges' share) and 5 (the added mass shed).
         let mut d = sim.dissipated;
         for v in d.fields_mut() {
             e.f64(*v)?;
@@ -278,10 +278,15 @@ pub(super) fn read_checkpoint(dir: &Path, sim: &mut Simulation) -> Result<LoopSt
         let tallies = match header.version {
             0..=2 => 0,
             3 => 5,
-            _ => 6,
+            4 => 6,
+            _ => 7,
         };
         for v in sim.dissipated.fields_mut().into_iter().take(tallies) {
             *v = d.f64()?;
+        }
+        if header.version == 4 {
+            // Format 4 came before the added mass, so nothing was shed.
+            sim.dissipated.added_mass_shed_j = 0.0;
         }
         Ok(st)
     })?;

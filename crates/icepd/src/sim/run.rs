@@ -112,7 +112,7 @@ const LOAD_COLUMNS: [&str; 7] = [
 
 /// Columns of `energy.csv`: the energy budget ([`EnergyBudget`]) at each log line; NaN where a
 /// term is not known (a run resumed from an older checkpoint).
-pub const ENERGY_COLUMNS: [&str; 17] = [
+pub const ENERGY_COLUMNS: [&str; 18] = [
     "t_s",
     "step",
     "structure_work_j",
@@ -129,11 +129,12 @@ pub const ENERGY_COLUMNS: [&str; 17] = [
     "hull_friction_j",
     "hull_rebound_j",
     "fixed_edges_j",
+    "added_mass_shed_j",
     "remainder_j",
 ];
 
 /// One row of `energy.csv`.
-fn energy_row(time: f64, step: u64, e: &EnergyBudget) -> [f64; 17] {
+fn energy_row(time: f64, step: u64, e: &EnergyBudget) -> [f64; 18] {
     let d = e.dissipated.unwrap_or(Dissipated::UNKNOWN);
     let known = |x: Option<f64>| x.unwrap_or(f64::NAN);
     [
@@ -153,6 +154,7 @@ fn energy_row(time: f64, step: u64, e: &EnergyBudget) -> [f64; 17] {
         d.hull_friction_j,
         d.hull_rebound_j,
         d.fixed_edges_j,
+        d.added_mass_shed_j,
         known(e.remainder_j),
     ]
 }

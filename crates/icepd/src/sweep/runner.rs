@@ -166,6 +166,8 @@ struct EnergyFields {
     hull_rebound_j: Option<f64>,
     #[serde(default)]
     fixed_edges_j: Option<f64>,
+    #[serde(default)]
+    added_mass_shed_j: Option<f64>,
     remainder_j: Option<f64>,
 }
 
@@ -187,7 +189,11 @@ impl EnergyFields {
             share(f(self.fracture_j)),
             share(f(self.water_potential_j)),
             share(f(self.structure_contact_j) + self.ice_contact_j.unwrap_or(0.0)),
-            share(sum(&[self.water_drag_j, self.water_damping_j])),
+            // The water's: drag, damping and (0 in summaries before it) the added mass shed.
+            share(
+                sum(&[self.water_drag_j, self.water_damping_j])
+                    + self.added_mass_shed_j.unwrap_or(0.0),
+            ),
             share(sum(&[
                 self.hull_crushing_j,
                 self.hull_friction_j,
