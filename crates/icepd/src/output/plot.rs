@@ -270,9 +270,28 @@ fn titled<'a>(
         return Ok(root.clone());
     }
     let pad = (0.4 * lay.title).round() as i32;
+    let size = title_size(title, lay, root.dim_in_pixel().0);
     root.margin(pad, 0, 0, 0)
-        .titled(title, lay.font(lay.title))
+        .titled(title, lay.font(size))
         .map_err(plot_err)
+}
+
+/// The title's font size: the layout's, or smaller (down to the labels') so that the whole
+/// title fits in `width` pixels with a margin each side; a longer one is drawn at the labels'
+/// size and clipped.
+fn title_size(title: &str, lay: &Layout, width: u32) -> f64 {
+    let room = f64::from(width) - 2.0 * f64::from(lay.margin);
+    let wide = |size: f64| {
+        lay.font(size)
+            .font
+            .box_size(title)
+            .map_or(0.0, |(w, _)| f64::from(w))
+    };
+    let mut size = lay.title;
+    while size > lay.label && wide(size) > room {
+        size = (size * 0.95).max(lay.label);
+    }
+    size
 }
 
 /// Runs of consecutive finite points.
@@ -873,6 +892,27 @@ mod tests {
         assert_eq!(tick_label(80000.0, 2e5), "8e4");
         assert_eq!(tick_label(2e-5, 1e-4), "2e-5");
         assert_eq!(tick_label(1e-18, 1.0), "0");
+    }
+
+    #[test]
+    fn long_titles_shrink_to_fit_and_short_ones_keep_their_size() {
+        ensure_fonts().unwrap();
+        let lay = Layout::new(1000, 600);
+        assert_eq!(
+            title_size("Ice load on the structure", &lay, 1000),
+            lay.title
+        );
+        let long = "Added mass of the water under the sheet, full 5.1 sheet, 2 layers (full model): ice load histories";
+        let size = title_size(long, &lay, 1000);
+        let (w, _) = lay.font(size).font.box_size(long).unwrap();
+        assert!(size < lay.title && size >= lay.label, "{size}");
+        assert!(
+            f64::from(w) <= 1000.0 - 2.0 * f64::from(lay.margin),
+            "{w} px at {size}"
+        );
+        // At the title's own size it did not fit: the case the plots had clipped.
+        let (w0, _) = lay.font(lay.title).font.box_size(long).unwrap();
+        assert!(w0 > 1000, "{w0}");
     }
 
     #[test]
