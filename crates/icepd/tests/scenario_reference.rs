@@ -98,6 +98,7 @@ compressive_strength_pa = 5.0e6
 [water]
 buoyancy = "hydrostatic"
 sheet_interval_s = 0.05
+added_mass_factor = 1.0
 [structure]
 speed_kn = 2.0
 particle_spacing_m = 0.1
