@@ -57,6 +57,53 @@ pub(super) fn write_plots(
     Ok(())
 }
 
+/// The cases (indices into `xs`) grouped into the lines of the mean-load plot: one group per
+/// combination of the values of the `others` keys (one row of values per key, a value per
+/// case) that are not a function of x, labelled "key = value, …" (None when there is one
+/// group). Keys whose value follows from x (the same x, the same value) do not split lines.
+fn line_groups(
+    xs: &[f64],
+    others: &[Vec<Option<f64>>],
+    names: &[&String],
+) -> Vec<(Option<String>, Vec<usize>)> {
+    let follows_x = |vals: &[Option<f64>]| {
+        (0..xs.len()).all(|i| {
+            (0..xs.len())
+                .all(|j| xs[i] != xs[j] || vals[i].map(f64::to_bits) == vals[j].map(f64::to_bits))
+        })
+    };
+    let splitting: Vec<usize> = (0..others.len())
+        .filter(|&k| !follows_x(&others[k]))
+        .collect();
+    let mut groups: Vec<(Vec<Option<u64>>, Vec<usize>)> = Vec::new();
+    for i in 0..xs.len() {
+        let id: Vec<Option<u64>> = splitting
+            .iter()
+            .map(|&k| others[k][i].map(f64::to_bits))
+            .collect();
+        match groups.iter_mut().find(|g| g.0 == id) {
+            Some(g) => g.1.push(i),
+            None => groups.push((id, vec![i])),
+        }
+    }
+    groups
+        .into_iter()
+        .map(|(_, members)| {
+            let label = (!splitting.is_empty()).then(|| {
+                splitting
+                    .iter()
+                    .map(|&k| {
+                        let v = others[k][members[0]].map_or("?".into(), |v| format!("{v}"));
+                        format!("{} = {v}", names[k])
+                    })
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            });
+            (label, members)
+        })
+        .collect()
+}
+
 /// Mean load against the varied parameter: icepd, Lindqvist's curve (where it applies), the
 /// reference values and the fits.
 fn mean_load_plot(
@@ -102,14 +149,33 @@ fn mean_load_plot(
             }
         })
         .collect();
-    let mut series = vec![Series::new(
-        "icepd mean resistance",
-        xs.iter().map(|x| sx(*x)).collect(),
-        pts.iter()
-            .map(|p| p.2.get("mean_resistance_n") / 1e6)
-            .collect(),
-    )
-    .with_style(SeriesStyle::LineAndMarkers)];
+    // One line per value of the other varied keys that do not follow from x (a speed sweep's
+    // duration does; a second parameter does not): one line through every case would zigzag
+    // between them.
+    let others: Vec<Vec<Option<f64>>> = sweep
+        .varied
+        .iter()
+        .filter(|k| k.as_str() != key)
+        .map(|k| pts.iter().map(|p| x_of(sweep, p.0, k)).collect())
+        .collect();
+    let names: Vec<&String> = sweep.varied.iter().filter(|k| k.as_str() != key).collect();
+    let mut series = Vec::new();
+    for (label, members) in line_groups(&xs, &others, &names) {
+        series.push(
+            Series::new(
+                match label {
+                    None => "icepd mean resistance".to_string(),
+                    Some(l) => format!("icepd mean resistance, {l}"),
+                },
+                members.iter().map(|&i| sx(xs[i])).collect(),
+                members
+                    .iter()
+                    .map(|&i| pts[i].2.get("mean_resistance_n") / 1e6)
+                    .collect(),
+            )
+            .with_style(SeriesStyle::LineAndMarkers),
+        );
+    }
     let formulas: [(bool, &str, &str, EmpiricalFormula); 2] = [
         (
             sweep.lindqvist,
@@ -213,4 +279,31 @@ fn mean_load_plot(
     };
     output::line_plot_png(path, &plot)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::line_groups;
+
+    #[test]
+    fn a_second_parameter_splits_the_lines_and_a_key_that_follows_x_does_not() {
+        let xs = [3.0, 5.0, 8.0, 3.0, 5.0, 8.0];
+        let duration = [20.0, 12.0, 7.5, 20.0, 12.0, 7.5].map(Some).to_vec();
+        let factor = [0.0, 0.0, 0.0, 1.0, 1.0, 1.0].map(Some).to_vec();
+        let (d, f) = (
+            "run.duration_s".to_string(),
+            "water.added_mass_factor".to_string(),
+        );
+        let groups = line_groups(&xs, &[duration.clone(), factor], &[&d, &f]);
+        assert_eq!(
+            groups,
+            vec![
+                (Some("water.added_mass_factor = 0".into()), vec![0, 1, 2]),
+                (Some("water.added_mass_factor = 1".into()), vec![3, 4, 5]),
+            ]
+        );
+        // A speed sweep alone: its duration follows the speed, one line.
+        let one = line_groups(&xs[..3], &[duration[..3].to_vec()], &[&d]);
+        assert_eq!(one, vec![(None, vec![0, 1, 2])]);
+    }
 }
