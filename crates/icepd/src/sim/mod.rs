@@ -145,7 +145,7 @@ pub struct EnergyBudget {
     pub kinetic_j: f64,
     /// Kinetic energy of the water's added mass under the intact sheet
     /// ([`forces::AddedMass`]); 0 without it. A piece that breaks off the sheet leaves its
-    /// share behind: that jump is in the rest.
+    /// share behind, tallied as [`Dissipated::added_mass_shed_j`].
     pub water_kinetic_j: f64,
     /// Elastic energy held by the intact bonds.
     pub bond_elastic_j: f64,
