@@ -4,6 +4,8 @@
 //! added to the ice's (L = factor × the sheet's characteristic length); the energy that leaves
 //! the ice's motion is the water's kinetic energy, and what a piece breaking off takes out of
 //! it is tallied.
+mod common;
+use common::PARKED_CYLINDER;
 use icepd::bonds::Real;
 use icepd::forces::characteristic_length;
 use icepd::scenario::Scenario;
@@ -25,14 +27,7 @@ fixed_edges = []
 [water]
 buoyancy = "hydrostatic"
 added_mass_factor = {added_mass_factor}
-[structure]
-speed_m_per_s = 0.01
-start_gap_m = 50.0
-[structure.shape]
-kind = "vertical_cylinder"
-radius_m = 0.5
-height_m = 3.0
-[run]
+{PARKED_CYLINDER}[run]
 duration_s = {duration_s}
 snapshot_interval_s = 0.0
 vtk = false

@@ -1,6 +1,8 @@
 //! The hydrostatic buoyancy (`water.buoyancy = "hydrostatic"`): a floating sheet stays at its
 //! Archimedes draft, and a sheet pushed down rests on the Winkler foundation ρ_w g w at any
 //! depth, where Eq. 9 (the paper's) stops pushing back once the sheet's top is under water.
+mod common;
+use common::PARKED_CYLINDER;
 use icepd::bonds::Real;
 use icepd::scenario::Scenario;
 use icepd::sim::Simulation;
@@ -17,14 +19,7 @@ layers = 4
 fixed_edges = [{fixed}]
 [water]
 buoyancy = "{buoyancy}"
-[structure]
-speed_m_per_s = 0.01
-start_gap_m = 50.0
-[structure.shape]
-kind = "vertical_cylinder"
-radius_m = 0.5
-height_m = 3.0
-[run]
+{PARKED_CYLINDER}[run]
 duration_s = 0.2
 snapshot_interval_s = 0.0
 vtk = false

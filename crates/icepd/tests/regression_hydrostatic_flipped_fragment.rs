@@ -5,6 +5,8 @@
 //! down by the pressure meant to lift it, and sank faster and faster. Broken fragments are now
 //! buoyed particle by particle as by Eq. 9, whatever their orientation; only the intact sheet,
 //! which cannot turn over, rests on the pressure under its bottom face.
+mod common;
+use common::PARKED_CYLINDER;
 use icepd::bonds::Real;
 use icepd::forces;
 use icepd::scenario::Scenario;
@@ -12,7 +14,7 @@ use icepd::sim::Simulation;
 
 #[test]
 fn a_fragment_turned_upside_down_is_still_buoyed_up() {
-    let s = Scenario::from_toml(
+    let s = Scenario::from_toml(&format!(
         r#"
 title = "flipped fragment"
 [ice]
@@ -23,20 +25,13 @@ layers = 4
 fixed_edges = ["x+", "x-", "y-", "y+"]
 [water]
 buoyancy = "hydrostatic"
-[structure]
-speed_m_per_s = 0.01
-start_gap_m = 50.0
-[structure.shape]
-kind = "vertical_cylinder"
-radius_m = 0.5
-height_m = 3.0
-[run]
+{PARKED_CYLINDER}[run]
 duration_s = 0.1
 snapshot_interval_s = 0.0
 vtk = false
 images = false
-"#,
-    )
+"#
+    ))
     .unwrap();
     let mut sim = Simulation::new(&s).unwrap();
     let l = sim.ice.lattice.clone();

@@ -4,6 +4,8 @@
 //! from the broken bonds here, not from the flags `WaterFaces` keeps up to date as bonds
 //! break.
 #![allow(clippy::needless_range_loop)] // particle i, component k: parallel arrays
+mod common;
+use common::PARKED_CYLINDER;
 use icepd::analysis::fragments;
 use icepd::bonds::Real;
 use icepd::forces::{self, Water};
@@ -24,14 +26,7 @@ fixed_edges = ["x+", "y-", "y+"]
 buoyancy = "{buoyancy}"
 drag_coefficient = 1.0
 damping_per_s = {damping_per_s}
-[structure]
-speed_m_per_s = 0.01
-start_gap_m = 50.0
-[structure.shape]
-kind = "vertical_cylinder"
-radius_m = 0.5
-height_m = 3.0
-[run]
+{PARKED_CYLINDER}[run]
 duration_s = 0.1
 snapshot_interval_s = 0.0
 vtk = false

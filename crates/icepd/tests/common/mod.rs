@@ -10,6 +10,17 @@ use icepd::material::Pmb;
 use icepd::scenario::Scenario;
 use icepd::sim::{EnergyBudget, Simulation};
 
+/// The `[structure]` of a scenario that tests a floating sheet on its own: a cylinder parked
+/// 50 m off, which never reaches the ice.
+pub const PARKED_CYLINDER: &str = r#"[structure]
+speed_m_per_s = 0.01
+start_gap_m = 50.0
+[structure.shape]
+kind = "vertical_cylinder"
+radius_m = 0.5
+height_m = 3.0
+"#;
+
 /// A vertical cylinder of radius 2 m and height 4 m, its surface particles at spacing dx/2
 /// (each standing for spacing² × dx, as in the scenarios), and a one-particle ice body of
 /// spacing dx.
