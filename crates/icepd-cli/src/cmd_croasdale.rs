@@ -69,7 +69,8 @@ pub fn run(a: &CroasdaleArgs) -> Result<()> {
             .replace('_', "-");
         input_error(format!(
             "--{flag} {}: out of range; allowed: {}",
-            e.value, e.allowed
+            e.shown_value(),
+            e.allowed
         ))
     })?;
     if a.json {

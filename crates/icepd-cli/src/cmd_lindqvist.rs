@@ -3,8 +3,9 @@
 //! submersion term), so the bare command prints the first Lindqvist row of Table 5.
 //! All values are SI (m, Pa, kg/m³, m/s²), angles in degrees, speed in knots or m/s.
 
+use crate::input_error;
 use crate::speed_args::SpeedArgs;
-use anyhow::{bail, Result};
+use anyhow::Result;
 use icepd::empirical::{lindqvist, LindqvistError, LindqvistInput, LindqvistResult, KNOT_MS};
 
 fn table4() -> LindqvistInput {
@@ -182,7 +183,7 @@ impl LindqvistArgs {
             snow_thickness_m: self.snow_thickness,
         };
         if let Err(e) = input.validate() {
-            bail!(flag_message(&e, speed_flag));
+            return Err(input_error(flag_message(&e, speed_flag)));
         }
         Ok(input)
     }
@@ -197,6 +198,7 @@ fn flag_message(e: &LindqvistError, speed_flag: &'static str) -> String {
             range,
         } => {
             let flag = flag_of(field, speed_flag);
+            let value = icepd::scenario::compact_number(&value.to_string());
             format!("{flag} = {value} is out of range: allowed {range}")
         }
         LindqvistError::IceDoesNotFloat { rho_ice, rho_water } => format!(
@@ -314,12 +316,23 @@ mod tests {
                 "--waterline-angle-deg",
                 "(0, 90)",
             ),
-            (&["--thickness", "0"], "--thickness", "> 0 m"),
+            (&["--thickness", "0"], "--thickness", "(0, 50] m"),
+            (&["--thickness", "1e300"], "--thickness", "(0, 50] m"),
             (&["--speed-ms", "NaN"], "--speed-ms", ">= 0 m/s"),
             (&["--poisson", "0.6"], "--poisson", "[0, 0.5)"),
             (&["--friction", "2"], "--friction", "[0, 1]"),
             (&["--rho-water", "900"], "--rho-water", "> --rho-ice"),
-            (&["--youngs-modulus", "-1e9"], "--youngs-modulus", "> 0 Pa"),
+            (
+                &["--youngs-modulus", "-1e9"],
+                "--youngs-modulus",
+                "[1e6, 1e12] Pa",
+            ),
+            (&["--youngs-modulus", "1.8"], "--youngs-modulus", "not GPa"),
+            (
+                &["--flexural-strength", "1.125"],
+                "--flexural-strength",
+                "not MPa",
+            ),
             (
                 &[
                     "--stem-angle-deg",

@@ -86,37 +86,53 @@ pub(crate) fn read_window(
 ) -> Result<Vec<(f64, f64)>> {
     let text =
         std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
-    let mut lines = text.lines();
+    // A byte-order mark (spreadsheet exports) is not part of the first column's name.
+    let mut lines = text.trim_start_matches('\u{feff}').lines();
     let header: Vec<&str> = lines
         .next()
         .ok_or_else(|| input_error(format!("{}: empty file", file.display())))?
         .split(',')
         .collect();
-    let col = |name: &str| {
+    let col = |name: &str, what: &str| {
         header.iter().position(|h| *h == name).ok_or_else(|| {
             input_error(format!(
-                "--column {name}: no such column in {}; columns: {}",
+                "{what}: no such column in {}; columns: {}",
                 file.display(),
                 header.join(", ")
             ))
         })
     };
-    let (it, iy) = (col("t_s")?, col(column)?);
+    let it = col("t_s", "t_s (the time column a load history needs)")?;
+    let iy = col(column, &format!("--column {column}"))?;
     let mut ts = Vec::new();
     let mut ys = Vec::new();
     for (k, line) in lines.enumerate() {
         let f: Vec<&str> = line.split(',').collect();
         let num = |i: usize| -> Result<f64> {
-            f.get(i).and_then(|v| v.parse::<f64>().ok()).ok_or_else(|| {
-                input_error(format!(
-                    "{} line {}: no number in column {}",
-                    file.display(),
-                    k + 2,
-                    header[i]
-                ))
-            })
+            f.get(i)
+                .and_then(|v| v.parse::<f64>().ok())
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| {
+                    input_error(format!(
+                        "{} line {}: no finite number in column {} ({:?})",
+                        file.display(),
+                        k + 2,
+                        header[i],
+                        f.get(i).copied().unwrap_or("")
+                    ))
+                })
         };
-        ts.push(num(it)?);
+        let t = num(it)?;
+        if let Some(&prev) = ts.last() {
+            if t <= prev {
+                return Err(input_error(format!(
+                    "{} line {}: t_s = {t} is not after the previous sample's {prev}: a load history's times must increase",
+                    file.display(),
+                    k + 2
+                )));
+            }
+        }
+        ts.push(t);
         ys.push(num(iy)?);
     }
     let from = from_s
@@ -128,6 +144,13 @@ pub(crate) fn read_window(
         })
         .unwrap_or(f64::NEG_INFINITY);
     let to = to_s.unwrap_or(f64::INFINITY);
+    for (flag, v) in [("--from-s", from_s), ("--to-s", to_s)] {
+        if let Some(v) = v.filter(|v| !v.is_finite()) {
+            return Err(input_error(format!(
+                "{flag} {v}: must be a finite time (s)"
+            )));
+        }
+    }
     if to <= from {
         return Err(input_error(format!(
             "--to-s {to} must be later than the window's start {from}"

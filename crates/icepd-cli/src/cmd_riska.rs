@@ -62,7 +62,8 @@ pub fn run(a: &RiskaArgs) -> Result<()> {
         };
         input_error(format!(
             "--{flag} {}: out of range; allowed: {}",
-            e.value, e.allowed
+            e.shown_value(),
+            e.allowed
         ))
     })?;
     for w in &r.warnings {

@@ -3,6 +3,7 @@ use crate::{input_error, Interrupted};
 use anyhow::{Context, Result};
 use clap::Args;
 use icepd::checkpoint;
+use icepd::output::folder::{self, ResultKind};
 use icepd::record::{machine_memory_bytes, peak_rss_bytes, RunInfo};
 use icepd::scenario::Scenario;
 use icepd::sim::{self, RunOptions, RunOutcome, SimError, Simulation, CHECKPOINT_FILE};
@@ -132,6 +133,14 @@ pub fn preflight(s: &Scenario, shown: &str, force: bool) -> Result<Simulation> {
         .map_err(|e| input_error(format!("{shown}: {e}")))?;
     let sim = Simulation::new(s).map_err(|e| input_error(format!("{shown}: {e}")))?;
     check_dt(&sim, force).map_err(|e| input_error(format!("{shown}: {e}")))?;
+    // Not an error: a structure parked clear of the ice is how a floating sheet is checked.
+    let reach_s = s.structure.start_gap_m / s.speed_m_per_s();
+    if reach_s >= s.run.duration_s {
+        tracing::warn!(
+            "{shown}: the structure reaches the ice at t = {reach_s:.4} s (structure.start_gap_m / speed), not before run.duration_s = {} s ends: the run records no ice load",
+            s.run.duration_s
+        );
+    }
     Ok(sim)
 }
 
@@ -315,9 +324,12 @@ pub(crate) fn command_line() -> String {
         .join(" ")
 }
 
-/// Refuses to start a run in a folder that holds one (any of [`RUN_MARKERS`]) unless
-/// `overwrite`.
+/// Refuses to start a run in a folder that holds another command's results, or a run (any of
+/// [`RUN_MARKERS`]) unless `overwrite`.
 pub fn prepare_run_dir(dir: &Path, overwrite: bool) -> Result<()> {
+    if let Some(why) = folder::refusal(dir, ResultKind::Run, true) {
+        return Err(input_error(why));
+    }
     if !overwrite {
         if let Some(m) = RUN_MARKERS.iter().find(|m| dir.join(m).exists()) {
             return Err(input_error(format!(
@@ -606,9 +618,9 @@ fn written_files(run: &icepd::scenario::RunConfig) -> String {
     files.join(", ")
 }
 
-/// `base/name` if it holds no run yet, else the first free `base/name-k`.
+/// `base/name` if it holds no results yet, else the first free `base/name-k`.
 pub fn fresh_dir(base: &Path, name: &str) -> PathBuf {
-    let taken = |d: &Path| RUN_MARKERS.iter().any(|m| d.join(m).exists());
+    let taken = |d: &Path| folder::results_in(d).is_some();
     let first = base.join(name);
     if !taken(&first) {
         return first;

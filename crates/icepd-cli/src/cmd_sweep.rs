@@ -58,6 +58,11 @@ pub fn run(a: &SweepArgs) -> Result<()> {
         .collect::<Result<Vec<_>>>()?;
     let sw = Sweep::load_with(&a.sweep, &extra).map_err(map_err)?;
     let out = a.out.clone().unwrap_or_else(|| default_out(&a.sweep));
+    if let Some(why) =
+        icepd::output::folder::refusal(&out, icepd::output::folder::ResultKind::Sweep, true)
+    {
+        return Err(input_error(why));
+    }
     if a.check {
         return check(&sw, &out, a);
     }

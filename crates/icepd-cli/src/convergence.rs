@@ -2,6 +2,7 @@
 use crate::{input_error, prepare_out_dir, run_specimen_logged, LoadArg, SpecimenOptions};
 use anyhow::{Context, Result};
 use clap::Args;
+use icepd::output::folder::ResultKind;
 use icepd::specimen::{convergence_markdown, ConvergenceRow, Load};
 use std::path::PathBuf;
 
@@ -33,12 +34,13 @@ pub fn run(a: &ConvergenceArgs) -> Result<()> {
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("runs/convergence-{}", load.name())));
     // Validate every case before any work starts.
+    a.opts.check_strengths()?;
     for &dx in &a.dx {
         for &m in &a.m {
             a.opts.config(load, dx, m).validate().map_err(input_error)?;
         }
     }
-    prepare_out_dir(&out, "convergence.csv", a.overwrite)?;
+    prepare_out_dir(&out, ResultKind::Convergence, a.overwrite)?;
     let mut rows = Vec::new();
     for &dx in &a.dx {
         for &m in &a.m {

@@ -2,6 +2,7 @@
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use icepd::bonds::SurfaceCorrection;
+use icepd::output::folder::{self, ResultKind};
 use icepd::specimen::{self, Load, SpecimenConfig};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -179,6 +180,22 @@ pub struct SpecimenArgs {
 }
 
 impl SpecimenOptions {
+    /// The strengths given, in the scenario's range (which catches MPa typed as Pa).
+    pub fn check_strengths(&self) -> Result<()> {
+        let (lo, hi) = icepd::scenario::STRENGTH_RANGE_PA;
+        for (flag, v) in [
+            ("--tensile-strength", self.tensile_strength),
+            ("--compressive-strength", self.compressive_strength),
+        ] {
+            if let Some(v) = v.filter(|v| !(v.is_finite() && (lo..=hi).contains(v))) {
+                return Err(input_error(format!(
+                    "{flag} = {v}: must be in [{lo:e}, {hi:e}] Pa (ice: ~0.5–15 MPa; the unit is Pa, not MPa)"
+                )));
+            }
+        }
+        Ok(())
+    }
+
     pub fn config(&self, load: Load, dx: f64, m: f64) -> SpecimenConfig {
         let mut cfg = SpecimenConfig::paper(load, dx);
         cfg.m = m;
@@ -331,25 +348,24 @@ pub fn peak_rss_bytes() -> u64 {
     icepd::record::peak_rss_bytes()
 }
 
-/// Refuses to write into a folder that already holds a run's results unless `overwrite`.
-pub fn prepare_out_dir(dir: &Path, marker: &str, overwrite: bool) -> Result<()> {
-    if dir.join(marker).exists() && !overwrite {
-        return Err(input_error(format!(
-            "output folder {} already holds results ({marker}); choose another --out or pass --overwrite",
-            dir.display()
-        )));
+/// Refuses to write `kind`'s results into a folder that holds another command's, or its own
+/// unless `overwrite`; creates the folder.
+pub fn prepare_out_dir(dir: &Path, kind: ResultKind, overwrite: bool) -> Result<()> {
+    if let Some(why) = folder::refusal(dir, kind, overwrite) {
+        return Err(input_error(why));
     }
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))
 }
 
 fn cmd_specimen(a: &SpecimenArgs) -> Result<()> {
+    a.opts.check_strengths()?;
     let cfg = a.opts.config(a.load.into(), a.dx, a.m);
     cfg.validate().map_err(input_error)?;
     let out = a
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("runs/specimen-{}", cfg.load.name())));
-    prepare_out_dir(&out, "summary.json", a.overwrite)?;
+    prepare_out_dir(&out, ResultKind::Specimen, a.overwrite)?;
     let res = run_specimen_logged(&cfg);
     res.write(&out)
         .with_context(|| format!("writing results to {}", out.display()))?;

@@ -76,7 +76,7 @@ fn specimen_takes_the_ice_from_its_flags() {
         (
             "--compressive-strength",
             "1e12",
-            "critical-stretch-compression = 555",
+            "--compressive-strength = 1000000000000",
         ),
         ("--youngs-modulus", "-1", "youngs-modulus = -1"),
     ] {
@@ -156,6 +156,7 @@ fn results_are_not_overwritten_without_the_flag() {
     let d = scratch("ow");
     std::fs::create_dir_all(d.join("o")).unwrap();
     std::fs::write(d.join("o/summary.json"), "{}").unwrap();
+    std::fs::write(d.join("o/force_displacement.csv"), "").unwrap();
     let (code, _, err) = icepd(
         &[
             "specimen", "--load", "tension", "--dx", "0.0175", "--out", "o",
@@ -214,7 +215,7 @@ fn every_bad_input_exits_2_naming_file_line_value_and_range_and_writes_nothing()
         (
             "\nlayers = 3",
             "\nlayers = 3\nhorizon_ratio = 0.9",
-            &["ice.horizon_ratio", "0.9", "at least dx"],
+            &["ice.horizon_ratio", "0.9", "must be in [1, 6]"],
         ),
         (
             "start_gap_m = 0.1",
@@ -933,7 +934,14 @@ fn iso19906_json_and_a_bad_coefficient() {
     assert!((f - 2.9597e6).abs() < 200.0, "F = {f}");
     let (code, _, err) = icepd(&["iso19906", "--cr", "-1"], &d);
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains("--cr -1") && err.contains("> 0"), "{err}");
+    assert!(
+        err.contains("--cr -1") && err.contains("[1e4, 1e9] Pa"),
+        "{err}"
+    );
+    // MPa typed as Pa.
+    let (code, _, err) = icepd(&["iso19906", "--cr", "2.8"], &d);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--cr 2.8") && err.contains("not MPa"), "{err}");
 }
 
 #[test]
@@ -952,4 +960,236 @@ fn run_and_check_take_settings_and_name_a_bad_key() {
         !d.join("runs").exists(),
         "nothing written for a refused run"
     );
+}
+
+/// Session 25's audit: `specimen` wrote its summary.json into an unfinished run's folder (and
+/// resuming the run then replaced it); `run`, `sweep` and `convergence` wrote into each
+/// other's folders. Now no command writes into another's results, `--overwrite` or not.
+#[test]
+fn no_command_writes_into_another_commands_results() {
+    let d = scratch("kinds");
+    std::fs::create_dir_all(d.join("scenarios")).unwrap();
+    std::fs::write(d.join("scenarios/base.toml"), icepd_cli::cmd_run::DEMO_TOML).unwrap();
+    std::fs::write(
+        d.join("sw.toml"),
+        "base = \"scenarios/base.toml\"\n[vary]\nice.thickness_m = [0.5, 0.75]\n",
+    )
+    .unwrap();
+    let folder = |name: &str, files: &[&str]| {
+        let o = d.join(name);
+        std::fs::create_dir_all(&o).unwrap();
+        for f in files {
+            std::fs::write(o.join(f), "x").unwrap();
+        }
+        name.to_string()
+    };
+    let specimen = ["specimen", "--load", "tension", "--dx", "0.0175"];
+    let cases: Vec<(String, Vec<&str>, &str)> = vec![
+        (
+            folder("unfinished-run", &["run.json", "checkpoint.bin"]),
+            [&specimen[..], &["--overwrite"]].concat(),
+            "`icepd run`",
+        ),
+        (
+            folder("sweep", &["sweep.toml"]),
+            vec!["run", "--overwrite"],
+            "`icepd sweep`",
+        ),
+        (
+            folder("specimen", &["summary.json", "force_displacement.csv"]),
+            vec!["convergence", "--load", "tension", "--dx", "0.0175"],
+            "`icepd specimen`",
+        ),
+        (
+            folder("convergence", &["convergence.csv"]),
+            vec!["sweep", "sw.toml", "--check"],
+            "`icepd convergence`",
+        ),
+        (
+            folder("run", &["summary.json", "ice_load.csv"]),
+            vec!["sweep", "sw.toml"],
+            "`icepd run`",
+        ),
+    ];
+    for (o, args, holder) in cases {
+        let args = [&args[..], &["--out", &o]].concat();
+        let (code, _, err) = icepd(&args, &d);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(
+            err.contains(holder) && err.contains("choose another --out"),
+            "{args:?}: {err}"
+        );
+        for e in std::fs::read_dir(d.join(&o)).unwrap() {
+            let e = e.unwrap();
+            assert_eq!(
+                std::fs::read_to_string(e.path()).unwrap(),
+                "x",
+                "{args:?} wrote {:?}",
+                e.file_name()
+            );
+        }
+    }
+    // --tables-only on the folder of another sweep (none of its cases there) rewrites nothing.
+    let o = folder("other-sweep", &["sweep.toml", "sweep.md"]);
+    std::fs::create_dir_all(d.join(&o).join("cases/a")).unwrap();
+    let (code, _, err) = icepd(&["sweep", "sw.toml", "--tables-only", "--out", &o], &d);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("none of the 2 cases") && err.contains("holds: a"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(d.join(&o).join("sweep.md")).unwrap(),
+        "x"
+    );
+}
+
+/// Session 25's audit: `run --overwrite` left the earlier run's damage images and VTU frames
+/// next to the new results. They are removed; files icepd does not write are kept.
+#[test]
+fn overwrite_removes_the_earlier_runs_snapshots() {
+    let d = scratch("ow-snapshots");
+    std::fs::write(d.join("s.toml"), coarse(0.02, "")).unwrap();
+    let o = d.join("o");
+    for (sub, f) in [
+        ("", "run.json"),
+        ("images", "damage_top_t0009.000.png"),
+        ("images", "notes.txt"),
+        ("vtk", "ice_000009.vtu"),
+        ("plots", "ice_load.png"),
+    ] {
+        std::fs::create_dir_all(o.join(sub)).unwrap();
+        std::fs::write(o.join(sub).join(f), "old").unwrap();
+    }
+    let (code, _, err) = icepd(
+        &[
+            "run",
+            "s.toml",
+            "--out",
+            "o",
+            "--overwrite",
+            "--threads",
+            "1",
+        ],
+        &d,
+    );
+    assert_eq!(code, 0, "{err}");
+    assert!(!o.join("images/damage_top_t0009.000.png").exists());
+    assert!(!o.join("vtk/ice_000009.vtu").exists());
+    assert_eq!(
+        std::fs::read_to_string(o.join("images/notes.txt")).unwrap(),
+        "old"
+    );
+    assert_ne!(
+        std::fs::read(o.join("plots/ice_load.png")).unwrap(),
+        b"old",
+        "the plot is the new run's"
+    );
+    assert!(o.join("summary.json").is_file());
+}
+
+/// Session 25's audit: inputs that cannot make a run, or are a unit slip, are refused before
+/// anything is written, with the key, the value and the range.
+#[test]
+fn unit_slips_and_runs_that_cannot_run_are_refused() {
+    let d = scratch("slips");
+    for (set, needles) in [
+        (
+            "ice.youngs_modulus_pa=1.8",
+            &["ice.youngs_modulus_pa = 1.8", "not GPa"][..],
+        ),
+        (
+            "run.duration_s=1e-6",
+            &["run.duration_s = 0.000001", "shorter than one time step"],
+        ),
+        (
+            "water.damping_per_s=1e7",
+            &["water.damping_per_s = 10000000", "must be < 1"],
+        ),
+        (
+            "ice.fixed_edges=[\"x+\",\"x+\"]",
+            &["ice.fixed_edges", "twice"],
+        ),
+    ] {
+        let (code, _, err) = icepd(&["run", "--set", set, "--out", "o"], &d);
+        assert_eq!(code, 2, "{set}: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{set}: '{n}' not in {err}");
+        }
+        assert!(!d.join("o").exists(), "{set}: nothing may be written");
+    }
+    for (args, needles) in [
+        (
+            &["lindqvist", "--youngs-modulus", "1.8"][..],
+            &["--youngs-modulus", "not GPa"][..],
+        ),
+        (&["riska", "--thickness", "1e300"], &["1e300", "(0, 50] m"]),
+        (
+            &["croasdale", "--flexural-strength", "1.125"],
+            &["--flexural-strength 1.125", "not MPa"],
+        ),
+        (
+            &["specimen", "--load", "tension", "--velocity", "100"],
+            &["velocity = 100", "[0.001, 1]"],
+        ),
+        (
+            &["specimen", "--load", "tension", "--tensile-strength", "1"],
+            &["--tensile-strength = 1", "not MPa"],
+        ),
+    ] {
+        let (code, _, err) = icepd(args, &d);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{args:?}: '{n}' not in {err}");
+        }
+    }
+    assert!(!d.join("runs").exists(), "nothing written");
+}
+
+/// Session 25's audit: `period` and `peaks` read NaN values and times that run backwards or
+/// stand still, and printed a period from them.
+#[test]
+fn a_load_history_with_nan_or_times_that_do_not_increase_is_refused() {
+    let d = scratch("history-bad");
+    let history = |f: &dyn Fn(usize) -> (String, String)| {
+        let mut csv = String::from("t_s,resistance_n\n");
+        for i in 0..100 {
+            let (t, r) = f(i);
+            csv.push_str(&format!("{t},{r}\n"));
+        }
+        csv
+    };
+    for (name, csv, needles) in [
+        (
+            "nan.csv",
+            history(&|i| {
+                let r = if i == 50 {
+                    "NaN".into()
+                } else {
+                    format!("{}", 1e4 + i as f64)
+                };
+                (format!("{}", 0.01 * i as f64), r)
+            }),
+            &["nan.csv line 52", "no finite number", "resistance_n"][..],
+        ),
+        (
+            "backwards.csv",
+            history(&|i| (format!("{}", 1.0 - 0.01 * i as f64), "1e4".into())),
+            &["backwards.csv line 3", "not after the previous"],
+        ),
+        (
+            "constant.csv",
+            history(&|_| ("2.5".into(), "1e4".into())),
+            &["constant.csv line 3", "times must increase"],
+        ),
+    ] {
+        std::fs::write(d.join(name), csv).unwrap();
+        for cmd in ["period", "peaks"] {
+            let (code, _, err) = icepd(&[cmd, name], &d);
+            assert_eq!(code, 2, "{cmd} {name}: {err}");
+            for n in needles {
+                assert!(err.contains(n), "{cmd} {name}: '{n}' not in {err}");
+            }
+        }
+    }
 }

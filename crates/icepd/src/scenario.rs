@@ -47,12 +47,35 @@ impl std::fmt::Display for ScenarioError {
 impl std::error::Error for ScenarioError {}
 
 fn bad(key: &str, value: impl std::fmt::Display, allowed: impl Into<String>) -> ScenarioError {
+    let value = value.to_string();
     ScenarioError {
         key: key.into(),
-        value: value.to_string(),
+        value: compact_number(&value),
         allowed: allowed.into(),
         line: None,
         column: None,
+    }
+}
+
+/// A number as a message shows it: as written, unless it is one of Rust's long expansions of a
+/// huge or tiny value (1e300 prints with 301 digits), which is shown in exponent form.
+pub fn compact_number(text: &str) -> String {
+    match text.parse::<f64>() {
+        Ok(x) if text.len() > 24 && x.is_finite() => format!("{x:e}"),
+        _ => text.to_string(),
+    }
+}
+
+/// `v` in [lo, hi], else an error naming `key`, the value and the range in `unit_note`.
+fn in_range(key: &str, v: f64, (lo, hi): (f64, f64), unit_note: &str) -> Result<(), ScenarioError> {
+    if v.is_finite() && (lo..=hi).contains(&v) {
+        Ok(())
+    } else {
+        Err(bad(
+            key,
+            v,
+            format!("must be in [{lo:e}, {hi:e}] {unit_note}"),
+        ))
     }
 }
 
@@ -157,7 +180,13 @@ pub struct IceConfig {
 }
 
 /// Allowed strengths (Pa): ice is ~0.5–15 MPa; the range catches MPa typed as Pa.
-const STRENGTH_RANGE_PA: (f64, f64) = (1e4, 1e9);
+pub const STRENGTH_RANGE_PA: (f64, f64) = (1e4, 1e9);
+
+/// Allowed Young's moduli (Pa): ice is ~1–10 GPa; the range catches GPa typed as Pa.
+pub const YOUNGS_MODULUS_RANGE_PA: (f64, f64) = (1e6, 1e12);
+
+/// Largest gravity accepted (m/s²): Earth's is 9.81; far larger values only blow a run up.
+pub const MAX_GRAVITY: f64 = 1000.0;
 
 use crate::material::MAX_CRITICAL_STRETCH;
 
@@ -523,7 +552,12 @@ impl Scenario {
                 "particles through the thickness must be in 2..=64",
             ));
         }
-        pos("ice.youngs_modulus_pa", i.youngs_modulus_pa)?;
+        in_range(
+            "ice.youngs_modulus_pa",
+            i.youngs_modulus_pa,
+            YOUNGS_MODULUS_RANGE_PA,
+            "Pa (ice: ~1–10 GPa; the unit is Pa, not GPa)",
+        )?;
         pos("ice.density_kg_m3", i.density_kg_m3)?;
         for (stretch_key, stretch, strength_key, strength) in [
             (
@@ -585,7 +619,7 @@ impl Scenario {
                 "ice.horizon_ratio",
                 i.horizon_ratio,
                 format!(
-                    "the horizon δ = m·dx = {} m must be at least dx = {} m: allowed 1 ≤ m ≤ 6",
+                    "m = δ/dx must be in [1, 6] (the paper's 3.015): the horizon δ = m·dx = {} m at dx = {} m",
                     i.horizon_ratio * self.dx(),
                     self.dx()
                 ),
@@ -603,10 +637,41 @@ impl Scenario {
             ));
         }
         if self.particle_count() > MAX_PARTICLES {
+            let n = self.particle_count();
             return Err(bad(
-                "ice",
-                format!("{} particles", self.particle_count()),
+                "ice.length_m × width_m × thickness_m",
+                format!(
+                    "{} × {} × {} m at dx = {} m: {} particles",
+                    compact_number(&i.length_m.to_string()),
+                    compact_number(&i.width_m.to_string()),
+                    compact_number(&i.thickness_m.to_string()),
+                    compact_number(&self.dx().to_string()),
+                    if n == u64::MAX {
+                        "more than 1.8e19".to_string()
+                    } else {
+                        n.to_string()
+                    }
+                ),
                 format!("at most {MAX_PARTICLES} particles (u32 particle indices)"),
+            ));
+        }
+        if let Some((k, e)) = i
+            .fixed_edges
+            .iter()
+            .enumerate()
+            .find(|(k, e)| i.fixed_edges[..*k].contains(e))
+        {
+            return Err(bad(
+                "ice.fixed_edges",
+                format!(
+                    "{:?}",
+                    i.fixed_edges.iter().map(|e| e.name()).collect::<Vec<_>>()
+                ),
+                format!(
+                    "lists \"{}\" twice (entry {}); give each edge once",
+                    e.name(),
+                    k + 1
+                ),
             ));
         }
         if 2 * i.boundary_layers >= nx.min(ny) {
@@ -622,8 +687,12 @@ impl Scenario {
         }
         let w = &self.water;
         pos("water.density", w.density)?;
-        if !(w.gravity.is_finite() && w.gravity >= 0.0) {
-            return Err(bad("water.gravity", w.gravity, "must be ≥ 0"));
+        if !(w.gravity.is_finite() && (0.0..=MAX_GRAVITY).contains(&w.gravity)) {
+            return Err(bad(
+                "water.gravity",
+                w.gravity,
+                format!("must be in [0, {MAX_GRAVITY}] m/s² (Earth: 9.81)"),
+            ));
         }
         if !(w.sheet_interval_s.is_finite()
             && w.sheet_interval_s > 0.0
@@ -677,7 +746,11 @@ impl Scenario {
             (Some(_), Some(_)) => {
                 return Err(bad(
                     "structure.speed_kn",
-                    "and speed_m_per_s",
+                    format!(
+                        "{} with structure.speed_m_per_s = {}",
+                        self.structure.speed_kn.unwrap_or(f64::NAN),
+                        self.structure.speed_m_per_s.unwrap_or(f64::NAN)
+                    ),
                     "give one speed, not both",
                 ))
             }
@@ -802,11 +875,17 @@ impl Scenario {
         {
             return Err(bad("run.snapshot_times_s", t, "times must be ≥ 0"));
         }
-        if !(r.mean_window_start_s.is_finite() && r.mean_window_start_s >= 0.0) {
+        if !(r.mean_window_start_s.is_finite()
+            && r.mean_window_start_s >= 0.0
+            && r.mean_window_start_s < r.duration_s)
+        {
             return Err(bad(
                 "run.mean_window_start_s",
                 r.mean_window_start_s,
-                "must be ≥ 0",
+                format!(
+                    "must be in [0, run.duration_s = {}) s: the mean is taken from first contact + this to the end",
+                    r.duration_s
+                ),
             ));
         }
         let s = &self.ship;
@@ -814,12 +893,24 @@ impl Scenario {
             ("ship.length_m", s.length_m),
             ("ship.breadth_m", s.breadth_m),
             ("ship.draught_m", s.draught_m),
-            ("ship.flexural_strength_pa", s.flexural_strength_pa),
             ("ship.bow_length_m", s.bow_length(&self.structure)),
         ] {
             pos(k, v)?;
         }
+        in_range(
+            "ship.flexural_strength_pa",
+            s.flexural_strength_pa,
+            STRENGTH_RANGE_PA,
+            "Pa (Lindqvist's σf; ice: ~0.3–2 MPa; the unit is Pa, not MPa)",
+        )?;
         let bow = s.bow_length(&self.structure);
+        if bow > s.length_m {
+            return Err(bad(
+                "ship.bow_length_m",
+                bow,
+                format!("must be at most ship.length_m = {} m", s.length_m),
+            ));
+        }
         if let Some(par) = s
             .parallel_length_m
             .filter(|p| !(p.is_finite() && *p >= 0.0 && p + bow <= s.length_m))

@@ -111,7 +111,14 @@ impl SpecimenConfig {
             }
         };
         pos("dx", self.dx)?;
-        pos("velocity", self.velocity)?;
+        // Slower runs for ever (the step is set by the lattice, not the loading), faster is an
+        // impact, not the quasi-static test whose strength is measured.
+        if !(self.velocity.is_finite() && (1e-3..=1.0).contains(&self.velocity)) {
+            return Err(format!(
+                "velocity = {} m/s: must be in [0.001, 1] m/s (the paper loads at 0.01)",
+                self.velocity
+            ));
+        }
         if !(self.m.is_finite() && self.m >= 1.0 && self.m <= 8.0) {
             return Err(format!(
                 "m = {}: the horizon ratio must be in [1, 8]",

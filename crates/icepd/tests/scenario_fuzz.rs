@@ -346,7 +346,7 @@ fn each_bad_value_is_named_with_its_line_value_and_range() {
             "\nlayers = 3",
             "\nlayers = 3\nhorizon_ratio = 0.5",
             "ice.horizon_ratio",
-            "at least dx",
+            "must be in [1, 6]",
         ),
         (
             "start_gap_m = 0.1",
@@ -391,6 +391,31 @@ fn each_bad_value_is_named_with_its_line_value_and_range() {
             "≥ 0",
         ),
         ("[run]", "[run]\nsafety = 1.5", "run.safety", "(0, 1]"),
+        // Units slips and values that cannot make a run (the CLI audit of session 25).
+        (
+            "\nlayers = 3",
+            "\nlayers = 3\nyoungs_modulus_pa = 1.8",
+            "ice.youngs_modulus_pa",
+            "not GPa",
+        ),
+        (
+            "gravity = 9.81",
+            "gravity = 1e7",
+            "water.gravity",
+            "[0, 1000]",
+        ),
+        (
+            "[run]",
+            "[run]\nmean_window_start_s = 3.5",
+            "run.mean_window_start_s",
+            "[0, run.duration_s = 3.5)",
+        ),
+        (
+            "[ship]\nlength_m = 50.0",
+            "[ship]\nlength_m = 50.0\nflexural_strength_pa = 1.125",
+            "ship.flexural_strength_pa",
+            "not MPa",
+        ),
         // Found by the fuzz: a subnormal contact radius made the stable step 0.
         (
             "[run]",
@@ -406,9 +431,11 @@ fn each_bad_value_is_named_with_its_line_value_and_range() {
         assert!(msg.contains(key) && msg.contains(allowed), "{to}: {msg}");
         let value = to.rsplit("= ").next().unwrap().split('\n').next().unwrap();
         // The message shows the value as a number is displayed (NaN, inf, 0 for 0.0).
+        // Huge and tiny values in exponent form (5e-324, not 324 digits).
         let shown = value
             .parse::<f64>()
             .map_or(value.to_string(), |v| v.to_string());
+        let shown = icepd::scenario::compact_number(&shown);
         assert!(msg.contains(&shown), "{to}: value {shown} missing in {msg}");
         let written = key.rsplit('.').next().unwrap();
         let expect_line = text

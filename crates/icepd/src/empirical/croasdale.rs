@@ -87,16 +87,27 @@ impl CroasdaleInput {
         let check = |key, value: f64, ok: bool, allowed| {
             RangeError::check("croasdale", key, value, ok, allowed)
         };
+        let h = self.thickness_m;
         check(
             "thickness_m",
-            self.thickness_m,
-            self.thickness_m > 0.0,
-            "> 0",
+            h,
+            h > 0.0 && h <= super::MAX_THICKNESS_M,
+            "(0, 50] m",
         )?;
         let sf = self.flexural_strength_pa;
-        check("flexural_strength_pa", sf, sf > 0.0, "> 0")?;
+        check(
+            "flexural_strength_pa",
+            sf,
+            super::within(super::STRENGTH_RANGE_PA, sf),
+            "[1e4, 1e9] Pa (ice: ~0.3–2 MPa; the unit is Pa, not MPa)",
+        )?;
         let e = self.youngs_modulus_pa;
-        check("youngs_modulus_pa", e, e > 0.0, "> 0")?;
+        check(
+            "youngs_modulus_pa",
+            e,
+            super::within(super::YOUNGS_MODULUS_RANGE_PA, e),
+            "[1e6, 1e12] Pa (ice: ~1–10 GPa; the unit is Pa, not GPa)",
+        )?;
         let nu = self.poisson;
         check("poisson", nu, (0.0..0.5).contains(&nu), "0 ≤ poisson < 0.5")?;
         let a = self.slope_deg;

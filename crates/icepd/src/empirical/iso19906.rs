@@ -48,17 +48,24 @@ pub struct Iso19906Result {
 }
 
 impl Iso19906Input {
-    /// Thickness, width and C_R finite and > 0.
+    /// Thickness in (0, 50] m, width in (0, 1e4] m, C_R in [1e4, 1e9] Pa.
     pub fn validate(&self) -> Result<(), RangeError> {
-        let check = |key, value: f64, allowed| {
-            RangeError::check("iso19906", key, value, value > 0.0, allowed)
+        let check = |key, value: f64, ok: bool, allowed| {
+            RangeError::check("iso19906", key, value, ok, allowed)
         };
-        check("thickness_m", self.thickness_m, "> 0")?;
-        check("width_m", self.width_m, "> 0")?;
+        let (h, w, cr) = (self.thickness_m, self.width_m, self.strength_coefficient_pa);
+        check(
+            "thickness_m",
+            h,
+            h > 0.0 && h <= super::MAX_THICKNESS_M,
+            "(0, 50] m",
+        )?;
+        check("width_m", w, w > 0.0 && w <= 1e4, "(0, 1e4] m")?;
         check(
             "strength_coefficient_pa",
-            self.strength_coefficient_pa,
-            "> 0",
+            cr,
+            super::within(super::STRENGTH_RANGE_PA, cr),
+            "[1e4, 1e9] Pa (ISO 19906: 1.8–2.8 MPa; the unit is Pa, not MPa)",
         )?;
         Ok(())
     }

@@ -220,15 +220,22 @@ impl LindqvistInput {
             "(0, 90) degrees",
             angle,
         )?;
-        check("thickness_m", self.thickness_m, "> 0 m", pos)?;
+        check("thickness_m", self.thickness_m, "(0, 50] m", |h| {
+            h > 0.0 && h <= super::MAX_THICKNESS_M
+        })?;
         check("speed_ms", self.speed_ms, ">= 0 m/s", nonneg)?;
         check(
             "flexural_strength_pa",
             self.flexural_strength_pa,
-            "> 0 Pa",
-            pos,
+            "[1e4, 1e9] Pa (ice: ~0.3–2 MPa; the unit is Pa, not MPa)",
+            |v| super::within(super::STRENGTH_RANGE_PA, v),
         )?;
-        check("youngs_modulus_pa", self.youngs_modulus_pa, "> 0 Pa", pos)?;
+        check(
+            "youngs_modulus_pa",
+            self.youngs_modulus_pa,
+            "[1e6, 1e12] Pa (ice: ~1–10 GPa; the unit is Pa, not GPa)",
+            |v| super::within(super::YOUNGS_MODULUS_RANGE_PA, v),
+        )?;
         check("poisson", self.poisson, "[0, 0.5)", |v| {
             (0.0..0.5).contains(&v)
         })?;

@@ -23,10 +23,24 @@ pub use iso19906::*;
 
 use thiserror::Error;
 
+/// Ice thicknesses the formulas accept (m): level ice is centimetres to a few metres; the bound
+/// catches nonsense (and a non-finite result) without judging the formulas' fitted ranges.
+pub const MAX_THICKNESS_M: f64 = 50.0;
+
+/// Strengths the formulas accept (Pa): ice is ~0.3–15 MPa; the range catches MPa typed as Pa.
+pub const STRENGTH_RANGE_PA: (f64, f64) = crate::scenario::STRENGTH_RANGE_PA;
+
+/// Young's moduli the formulas accept (Pa): ice is ~1–10 GPa; catches GPa typed as Pa.
+pub const YOUNGS_MODULUS_RANGE_PA: (f64, f64) = crate::scenario::YOUNGS_MODULUS_RANGE_PA;
+
+fn within((lo, hi): (f64, f64), v: f64) -> bool {
+    (lo..=hi).contains(&v)
+}
+
 /// A bad input of [`croasdale`], [`riska`] or [`iso19906`]: the formula, the input's name, its value and
 /// what is allowed.
 #[derive(Debug, Error, PartialEq)]
-#[error("{formula}: {key} = {value} is out of range; allowed: {allowed}")]
+#[error("{formula}: {key} = {} is out of range; allowed: {allowed}", self.shown_value())]
 pub struct RangeError {
     pub formula: &'static str,
     pub key: &'static str,
@@ -35,6 +49,11 @@ pub struct RangeError {
 }
 
 impl RangeError {
+    /// The value as a message shows it ([`crate::scenario::compact_number`]).
+    pub fn shown_value(&self) -> String {
+        crate::scenario::compact_number(&self.value.to_string())
+    }
+
     /// `Ok` if `value` is finite and `ok`, else the error naming `key`.
     pub(crate) fn check(
         formula: &'static str,

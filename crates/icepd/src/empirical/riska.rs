@@ -112,11 +112,12 @@ impl RiskaInput {
             phi > 0.0 && phi < 90.0,
             "0 < stem_angle_deg < 90",
         )?;
+        let h = self.thickness_m;
         check(
             "thickness_m",
-            self.thickness_m,
-            self.thickness_m > 0.0,
-            "> 0",
+            h,
+            h > 0.0 && h <= super::MAX_THICKNESS_M,
+            "(0, 50] m",
         )?;
         check("speed_ms", self.speed_ms, self.speed_ms >= 0.0, "≥ 0")?;
         Ok(())

@@ -6,6 +6,7 @@
 
 pub mod atomic;
 pub mod csv;
+pub mod folder;
 pub mod plot;
 pub mod vtk;
 

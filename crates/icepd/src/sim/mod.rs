@@ -396,6 +396,21 @@ impl Simulation {
                 s.run.duration_s
             )));
         }
+        if dt > s.run.duration_s {
+            return Err(SimError::Input(format!(
+                "run.duration_s = {}: shorter than one time step ({dt:e} s); check the units of the inputs (ice.youngs_modulus_pa is in Pa)",
+                s.run.duration_s
+            )));
+        }
+        // The damping is explicit: past one e-folding per step it overshoots and then diverges.
+        if s.water.damping_per_s * dt >= 1.0 {
+            return Err(SimError::Input(format!(
+                "water.damping_per_s = {}: damping × time step = {:.3} must be < 1 (at dt = {dt:e} s: below {:.4e} /s)",
+                s.water.damping_per_s,
+                s.water.damping_per_s * dt,
+                1.0 / dt
+            )));
+        }
         let pos = xref.clone();
         let exposure = (s.water.drag_coefficient > 0.0).then(|| forces::Exposure::new(&ice));
         let water_faces = (s.water.buoyancy == forces::Buoyancy::Hydrostatic).then(|| {

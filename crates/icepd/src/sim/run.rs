@@ -365,6 +365,32 @@ pub fn run(
     }
 }
 
+/// Removes the snapshot files an earlier run left in `dir` (damage images, VTU frames and
+/// their collections, the plots), so that none of them sits next to a fresh run's results;
+/// files icepd does not write are left alone.
+fn remove_old_snapshots(dir: &Path) -> std::io::Result<()> {
+    let ours = |sub: &str, name: &str| match sub {
+        "images" => name.starts_with("damage_") && name.ends_with(".png"),
+        "vtk" => {
+            (name.starts_with("ice") || name.starts_with("structure"))
+                && (name.ends_with(".vtu") || name.ends_with(".pvd"))
+        }
+        _ => name == "ice_load.png" || name == "energy.png",
+    };
+    for sub in ["images", "vtk", "plots"] {
+        let Ok(entries) = std::fs::read_dir(dir.join(sub)) else {
+            continue;
+        };
+        for e in entries {
+            let e = e?;
+            if ours(sub, &e.file_name().to_string_lossy()) && e.path().is_file() {
+                std::fs::remove_file(e.path())?;
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Runs (or with `opts.resume` continues) a scenario and writes its results into `dir`:
 /// `ice_load.csv`, `summary.json`, `fragments.csv`, `energy.csv`, `plots/ice_load.png`,
 /// `plots/energy.png`,
@@ -437,6 +463,7 @@ pub fn run_with(
                     _ => {}
                 }
             }
+            remove_old_snapshots(dir)?;
             let pi = if run.vtk {
                 Some(PvdWriter::create(&vtk_dir, "ice")?)
             } else {

@@ -90,22 +90,8 @@ pub const ENERGY_COLUMNS: [&str; 10] = [
     "rest_share",
 ];
 
-/// Quantities that `[reference]` values and fits may refer to.
-pub const COMPARABLE: [&str; 13] = [
-    "mean_resistance_n",
-    "mean_resistance_engaged_n",
-    "max_resistance_n",
-    "mean_vertical_n",
-    "max_vertical_n",
-    "mean_load_magnitude_n",
-    "mean_load_magnitude_engaged_n",
-    "max_load_magnitude_n",
-    "load_period_s",
-    "resistance_peak_count",
-    "resistance_peak_interval_s",
-    "lindqvist_resistance_n",
-    "riska_resistance_n",
-];
+/// Quantities that `[reference]` values and fits may refer to: the results less the wall time.
+pub const COMPARABLE: &[&str] = RESULT_COLUMNS.split_last().unwrap().1;
 
 /// Scenario keys (prefixes) that Lindqvist's formula reads: varying one of them moves the
 /// empirical curve, so it is drawn by default.

@@ -421,6 +421,9 @@ pub fn run(
     let threads = rayon::current_num_threads();
     threads_per_job(opts.jobs)?;
     check_case_names(sweep, &opts.only)?;
+    if let Some(why) = output::folder::refusal(out, output::folder::ResultKind::Sweep, true) {
+        return Err(input(why));
+    }
     if opts.tables_only && !out.join("cases").is_dir() {
         return Err(input(format!(
             "--tables-only: {} holds no cases of a sweep to tabulate",
@@ -473,6 +476,16 @@ pub fn run(
             CaseState::Absent if selected => todo.push((c, Start::Fresh)),
             _ => {}
         }
+    }
+    if opts.tables_only && skipped.is_empty() {
+        // Tabulating nothing would replace the tables of whatever sweep the folder holds.
+        return Err(input(format!(
+            "--tables-only: none of the {} cases of {} is finished in {} (its cases folder holds: {}); is it another sweep's folder?",
+            sweep.cases.len(),
+            sweep.file.display(),
+            out.display(),
+            folder_names(&out.join("cases"))
+        )));
     }
     std::fs::create_dir_all(out.join("cases"))
         .map_err(io_err(format!("creating {}", out.display())))?;
@@ -771,4 +784,21 @@ fn compute_fits(sweep: &Sweep, results: &[CaseResult]) -> Vec<FitResult> {
             }
         })
         .collect()
+}
+
+/// The names of the folders in `dir`, sorted, for a message ("nothing" if none).
+fn folder_names(dir: &Path) -> String {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter(|e| e.path().is_dir())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    if names.is_empty() {
+        "nothing".into()
+    } else {
+        names.join(", ")
+    }
 }

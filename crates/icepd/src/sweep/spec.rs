@@ -407,6 +407,12 @@ fn axes_cases(t: &Table, set: &[(String, Value)]) -> Result<(Vec<Draft>, Vec<Str
             overrides.push((axes[a].0.clone(), v));
         }
         let name = name.join(",");
+        // The name is a folder name: the same limit as a [[case]]'s own.
+        check_name(&name).map_err(|e| {
+            input(format!(
+                "[vary]: case {name:.60}…: {e}; shorten the values or give the cases as [[case]] tables with a name each"
+            ))
+        })?;
         if cases.iter().any(|c: &Draft| c.name == name) {
             return Err(input(format!(
                 "[vary]: case {name} comes twice (a value is repeated on an axis)"
