@@ -12,10 +12,18 @@ pub struct ConvergenceArgs {
     #[arg(long, value_enum)]
     pub load: LoadArg,
     /// Lattice spacings (m), comma separated.
-    #[arg(long, value_delimiter = ',', default_values_t = vec![0.0175, 0.01, 0.007, 0.005, 0.0035])]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "0.0175,0.01,0.007,0.005,0.0035"
+    )]
     pub dx: Vec<f64>,
     /// Horizon ratios m = δ/dx, comma separated.
-    #[arg(long, value_delimiter = ',', default_values_t = vec![1.015, 2.015, 3.015, 4.015, 5.015])]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "1.015,2.015,3.015,4.015,5.015"
+    )]
     pub m: Vec<f64>,
     #[command(flatten)]
     pub opts: SpecimenOptions,
@@ -35,6 +43,18 @@ pub fn run(a: &ConvergenceArgs) -> Result<()> {
         .unwrap_or_else(|| PathBuf::from(format!("runs/convergence-{}", load.name())));
     // Validate every case before any work starts.
     a.opts.check_strengths()?;
+    for (flag, list) in [("--dx", &a.dx), ("--m", &a.m)] {
+        if let Some((k, v)) = list
+            .iter()
+            .enumerate()
+            .find(|(k, v)| list[..*k].contains(v))
+        {
+            return Err(input_error(format!(
+                "{flag}: {v} is listed twice (entry {}); give each value once",
+                k + 1
+            )));
+        }
+    }
     for &dx in &a.dx {
         for &m in &a.m {
             a.opts.config(load, dx, m).validate().map_err(input_error)?;
