@@ -93,6 +93,13 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     if a.steps == 0 {
         return Err(input_error("--steps 0: must be ≥ 1"));
     }
+    // The scenario's range of the horizon ratio (ice.horizon_ratio).
+    if !(a.m.is_finite() && (1.0..=6.0).contains(&a.m)) {
+        return Err(input_error(format!(
+            "--m {}: the horizon ratio δ/dx must be in [1, 6] (the paper's 3.015)",
+            a.m
+        )));
+    }
     let out = match a.case {
         BenchCase::Plate => plate(a)?,
         BenchCase::Contact => ship(a, true)?,

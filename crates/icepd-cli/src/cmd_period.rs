@@ -3,7 +3,7 @@
 //! that histories written before a change of the estimator can be read again.
 
 use crate::input_error;
-use anyhow::{Context, Result};
+use anyhow::Result;
 use std::path::{Path, PathBuf};
 
 /// A column of a load history (`ice_load.csv`) over a window: the input of `icepd period` and
@@ -84,8 +84,8 @@ pub(crate) fn read_window(
     from_s: Option<f64>,
     to_s: Option<f64>,
 ) -> Result<Vec<(f64, f64)>> {
-    let text =
-        std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
+    let text = std::fs::read_to_string(file)
+        .map_err(|e| input_error(format!("reading {}: {e}", file.display())))?;
     // A byte-order mark (spreadsheet exports) is not part of the first column's name.
     let mut lines = text.trim_start_matches('\u{feff}').lines();
     let header: Vec<&str> = lines

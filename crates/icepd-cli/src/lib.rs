@@ -247,7 +247,7 @@ pub fn main() -> ExitCode {
                 eprintln!("{}", i.0);
                 return ExitCode::from(130);
             }
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", error_chain(&e));
             if e.downcast_ref::<InputError>().is_some() {
                 ExitCode::from(2)
             } else {
@@ -276,6 +276,20 @@ impl std::fmt::Display for Interrupted {
     }
 }
 impl std::error::Error for Interrupted {}
+
+/// An error and its causes, `outer: cause: …`, each cause once: a library error that prints
+/// its source in its own message (`i/o: {0}`) would otherwise show it twice.
+pub fn error_chain(e: &anyhow::Error) -> String {
+    let mut msg = e.to_string();
+    for cause in e.chain().skip(1) {
+        let c = cause.to_string();
+        if !msg.contains(&c) {
+            msg.push_str(": ");
+            msg.push_str(&c);
+        }
+    }
+    msg
+}
 
 pub fn input_error(msg: impl Into<String>) -> anyhow::Error {
     anyhow::Error::new(InputError(msg.into()))
@@ -404,4 +418,19 @@ pub fn run_specimen_logged(cfg: &SpecimenConfig) -> specimen::SpecimenResult {
             1e6 * t0.elapsed().as_secs_f64() / p.step as f64
         )
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_error_chain_shows_each_cause_once() {
+        // SimError::Io prints its source in its own message, and is its source's wrapper too.
+        let io = std::io::Error::new(std::io::ErrorKind::AlreadyExists, "plots: File exists");
+        let e = anyhow::Error::new(icepd::sim::SimError::from(io));
+        assert_eq!(error_chain(&e), "i/o: plots: File exists");
+        let e = anyhow::anyhow!("outer").context("writing x");
+        assert_eq!(error_chain(&e), "writing x: outer");
+    }
 }

@@ -871,9 +871,13 @@ impl Scenario {
         if let Some(t) = r
             .snapshot_times_s
             .iter()
-            .find(|t| !(t.is_finite() && **t >= 0.0))
+            .find(|t| !(t.is_finite() && **t >= 0.0 && **t <= r.duration_s))
         {
-            return Err(bad("run.snapshot_times_s", t, "times must be ≥ 0"));
+            return Err(bad(
+                "run.snapshot_times_s",
+                t,
+                format!("times must be in [0, run.duration_s = {}] s", r.duration_s),
+            ));
         }
         if !(r.mean_window_start_s.is_finite()
             && r.mean_window_start_s >= 0.0

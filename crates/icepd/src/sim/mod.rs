@@ -402,6 +402,13 @@ impl Simulation {
                 s.run.duration_s
             )));
         }
+        if s.run.load_every as f64 > steps {
+            return Err(SimError::Input(format!(
+                "run.load_every = {}: more than the run's {} steps, so no load would be recorded",
+                s.run.load_every,
+                steps.ceil()
+            )));
+        }
         // The damping is explicit: past one e-folding per step it overshoots and then diverges.
         if s.water.damping_per_s * dt >= 1.0 {
             return Err(SimError::Input(format!(

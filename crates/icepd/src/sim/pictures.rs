@@ -12,7 +12,7 @@ pub(super) fn plot_loads(
     if ts.is_empty() {
         return Ok(());
     }
-    std::fs::create_dir_all(dir.join("plots"))?;
+    make_plots_dir(dir)?;
     let mn = |v: &[f64]| v.iter().map(|x| x / 1e6).collect::<Vec<f64>>();
     let plot = output::LinePlot {
         title: "Ice load on the structure".into(),
@@ -277,7 +277,18 @@ pub(super) fn plot_energy(dir: &Path) -> Result<(), SimError> {
         series,
         ..Default::default()
     };
-    std::fs::create_dir_all(dir.join("plots"))?;
+    make_plots_dir(dir)?;
     output::line_plot_png(dir.join("plots").join("energy.png"), &plot)?;
     Ok(())
+}
+
+/// `dir/plots`, created if need be; the error names the folder (it may be a file).
+fn make_plots_dir(dir: &Path) -> Result<(), SimError> {
+    let plots = dir.join("plots");
+    std::fs::create_dir_all(&plots).map_err(|e| {
+        SimError::from(std::io::Error::new(
+            e.kind(),
+            format!("creating the folder {}: {e}", plots.display()),
+        ))
+    })
 }
