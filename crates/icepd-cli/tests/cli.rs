@@ -861,6 +861,15 @@ fn plot_redraws_a_load_history_and_names_a_missing_file() {
     let (code, _, err) = icepd(&["plot", "."], &d);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("fy_n"), "{err}");
+    // A bad row before the last (session 25's audit: it was skipped without a word).
+    std::fs::write(
+        d.join("ice_load.csv"),
+        "t_s,fx_n,fy_n,fz_n\n0,1,0,2\n0.1,x,0,2\n0.2,1,0,2\n",
+    )
+    .unwrap();
+    let (code, _, err) = icepd(&["plot", "."], &d);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("line 3: no number in column fx_n"), "{err}");
 }
 
 #[test]

@@ -232,36 +232,71 @@ fn invalid(msg: impl Into<String>) -> io::Error {
 }
 
 /// The named columns of a CSV written by [`CsvWriter`] (a header line, then numbers), one
-/// `Vec` per name in the order asked; rows where one of them is missing or not a number (a
-/// torn last line) are skipped. `None` if the file is unreadable or lacks a column.
-pub fn read_columns<const N: usize>(path: &Path, names: [&str; N]) -> Option<[Vec<f64>; N]> {
-    let text = std::fs::read_to_string(path).ok()?;
+/// `Vec` per name in the order asked. A last row where one of them is missing or not a number
+/// (torn by a crash) is skipped; such a row anywhere else is an error, as are an unreadable
+/// file and a missing column. The message names the file, and the line or the columns.
+pub fn read_columns_checked<const N: usize>(
+    path: &Path,
+    names: [&str; N],
+) -> Result<[Vec<f64>; N], String> {
+    let text =
+        std::fs::read_to_string(path).map_err(|e| format!("reading {}: {e}", path.display()))?;
     let mut lines = text.lines();
-    let head: Vec<&str> = lines.next()?.split(',').collect();
+    let head: Vec<&str> = lines
+        .next()
+        .ok_or_else(|| format!("{}: empty file", path.display()))?
+        .split(',')
+        .collect();
     let mut idx = [0usize; N];
     for (i, n) in idx.iter_mut().zip(names) {
-        *i = head.iter().position(|h| *h == n)?;
+        *i = head.iter().position(|h| *h == n).ok_or_else(|| {
+            format!(
+                "{}: no column {n}; columns: {}",
+                path.display(),
+                head.join(", ")
+            )
+        })?;
     }
+    let rows: Vec<&str> = lines.collect();
     let mut cols: [Vec<f64>; N] = std::array::from_fn(|_| Vec::new());
-    for l in lines {
+    for (k, l) in rows.iter().enumerate() {
         let cells: Vec<&str> = l.split(',').collect();
         let mut row = [0.0; N];
-        let whole = idx.iter().zip(&mut row).all(|(&i, v)| {
-            match cells.get(i).and_then(|c| c.parse::<f64>().ok()) {
-                Some(x) => {
-                    *v = x;
-                    true
+        let bad = idx
+            .iter()
+            .zip(&mut row)
+            .zip(names)
+            .find_map(
+                |((&i, v), n)| match cells.get(i).and_then(|c| c.parse::<f64>().ok()) {
+                    Some(x) => {
+                        *v = x;
+                        None
+                    }
+                    None => Some(n),
+                },
+            );
+        match bad {
+            None => {
+                for (c, v) in cols.iter_mut().zip(row) {
+                    c.push(v);
                 }
-                None => false,
             }
-        });
-        if whole {
-            for (c, v) in cols.iter_mut().zip(row) {
-                c.push(v);
+            Some(_) if k + 1 == rows.len() => {}
+            Some(n) => {
+                return Err(format!(
+                    "{} line {}: no number in column {n}",
+                    path.display(),
+                    k + 2
+                ))
             }
         }
     }
-    Some(cols)
+    Ok(cols)
+}
+
+/// [`read_columns_checked`], without the reason.
+pub fn read_columns<const N: usize>(path: &Path, names: [&str; N]) -> Option<[Vec<f64>; N]> {
+    read_columns_checked(path, names).ok()
 }
 
 #[cfg(test)]
@@ -275,6 +310,14 @@ mod tests {
         let [b, t] = read_columns(&p, ["b", "t_s"]).unwrap();
         assert_eq!((b, t), (vec![2.0, 4.0], vec![0.0, 0.5]));
         assert!(read_columns(&p, ["t_s", "c"]).is_none(), "no column c");
+        // A bad row before the last is corruption, not a crash's torn line.
+        std::fs::write(&p, "t_s,a,b\n0,1,2\n0.5,x,4\n1,5,6\n").unwrap();
+        let e = read_columns_checked(&p, ["t_s", "a"]).unwrap_err();
+        assert!(e.ends_with("line 3: no number in column a"), "{e}");
+        assert_eq!(
+            read_columns(&p, ["t_s", "b"]).unwrap()[1],
+            vec![2.0, 4.0, 6.0]
+        );
         std::fs::remove_file(&p).unwrap();
     }
 }

@@ -11,7 +11,7 @@ pub mod plot;
 pub mod vtk;
 
 pub use atomic::{replace_atomic_via_path, write_atomic, write_atomic_with};
-pub use csv::{read_columns, CsvWriter, FloatFormat};
+pub use csv::{read_columns, read_columns_checked, CsvWriter, FloatFormat};
 pub use plot::{
     line_plot_png, scatter_field_png, ColourMap, FieldImage, LegendPosition, LinePlot, Polyline,
     Series, SeriesStyle, FONT_FAMILY,

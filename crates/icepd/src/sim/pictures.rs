@@ -40,11 +40,10 @@ pub fn replot_loads(dir: &Path) -> Result<PathBuf, SimError> {
             csv.display()
         )));
     }
-    let [ts, fx, fy, fz] =
-        output::read_columns(&csv, ["t_s", "fx_n", "fy_n", "fz_n"]).ok_or_else(|| {
+    let [ts, fx, fy, fz] = output::read_columns_checked(&csv, ["t_s", "fx_n", "fy_n", "fz_n"])
+        .map_err(|e| {
             SimError::Input(format!(
-                "{}: not a load history (needs the columns t_s, fx_n, fy_n, fz_n with numbers)",
-                csv.display()
+                "{e} (a load history has the columns t_s, fx_n, fy_n, fz_n, with numbers)"
             ))
         })?;
     if ts.is_empty() {
