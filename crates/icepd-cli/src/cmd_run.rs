@@ -196,16 +196,16 @@ pub fn check(a: &CheckArgs) -> Result<()> {
             r.fixed_particles
         );
         println!(
-            "structure: {} particles, starts at x = {:.3} m, speed {:.4} m/s",
-            r.structure_particles, r.structure_start_x_m, r.speed_m_per_s
+            "structure: {} particles, starts at x = {:.3} m, speed {:.4} m/s, reaches the ice at t = {:.3} s",
+            r.structure_particles, r.structure_start_x_m, r.speed_m_per_s, r.reaches_ice_at_s
         );
         println!(
             "fixed edges: {}",
             describe_clearance(&r.fixed_edge_clearance)
         );
         println!(
-            "water: {:?} buoyancy; the sheet's characteristic length l = {:.3} m; added mass {}",
-            s.water.buoyancy,
+            "water: buoyancy \"{}\"; the sheet's characteristic length l = {:.3} m; added mass {}",
+            s.water.buoyancy.name(),
             r.characteristic_length_m,
             if r.added_mass_kg_per_m2 > 0.0 {
                 format!(

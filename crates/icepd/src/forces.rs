@@ -56,6 +56,16 @@ pub enum Buoyancy {
     Hydrostatic,
 }
 
+impl Buoyancy {
+    /// The name in scenario files (`water.buoyancy`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Buoyancy::Eq9 => "eq9",
+            Buoyancy::Hydrostatic => "hydrostatic",
+        }
+    }
+}
+
 fn is_default_buoyancy(b: &Buoyancy) -> bool {
     *b == Buoyancy::Eq9
 }
@@ -636,6 +646,17 @@ impl Exposure {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn a_buoyancy_models_name_is_its_scenario_value() {
+        for b in [Buoyancy::Eq9, Buoyancy::Hydrostatic] {
+            assert_eq!(
+                serde_json::to_string(&b).unwrap(),
+                format!("\"{}\"", b.name())
+            );
+        }
+    }
+
     use super::*;
 
     #[test]

@@ -216,6 +216,9 @@ pub struct Resolved {
     pub memory_estimate_bytes: u64,
     pub fixed_particles: usize,
     pub structure_start_x_m: f64,
+    /// When the structure's contact range reaches the ice edge (s): `structure.start_gap_m`
+    /// over its speed.
+    pub reaches_ice_at_s: f64,
     /// How near the structure comes to each fixed edge zone (`ice.fixed_edges`).
     pub fixed_edge_clearance: Vec<EdgeClearance>,
     /// The sheet's characteristic length l = (D/ρ_w g)^¼ (m), the scale over which it bends;
@@ -484,6 +487,7 @@ impl Simulation {
             memory_estimate_bytes: mem,
             fixed_particles: self.bc.group.iter().filter(|g| **g != 0).count(),
             structure_start_x_m: self.structure.position.x,
+            reaches_ice_at_s: self.scenario.structure.start_gap_m / self.structure.velocity.x,
             fixed_edge_clearance: self.fixed_edge_clearance(),
             characteristic_length_m: forces::characteristic_length(
                 self.ice.pmb.youngs_modulus,
