@@ -840,6 +840,19 @@ fn tables_and_fits_hold_the_case_results() {
         .contains("## Linear fits"));
     sweep::run(&s, &out, &tables, &quiet).unwrap();
     assert!(out.join("fit.csv").exists(), "back with the fit");
+    // A folder of no case of this sweep is reported, left alone and not tabulated.
+    std::fs::create_dir_all(out.join("cases/thickness_m=0.7")).unwrap();
+    let foreign = std::sync::Mutex::new(Vec::new());
+    let on = |e: Event<'_>| {
+        if let Event::Foreign { folders } = e {
+            foreign.lock().unwrap().extend_from_slice(folders);
+        }
+    };
+    sweep::run(&s, &out, &tables, &on).unwrap();
+    assert_eq!(*foreign.lock().unwrap(), ["thickness_m=0.7"]);
+    assert!(out.join("cases/thickness_m=0.7").is_dir());
+    assert_eq!(csv_rows(&out.join("sweep.csv")).len(), 3);
+    std::fs::remove_dir(out.join("cases/thickness_m=0.7")).unwrap();
 
     // A summary written before |F| was recorded: the sweep computes it from the case's
     // ice_load.csv over the summary's windows, to the same values.

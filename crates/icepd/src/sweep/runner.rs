@@ -76,6 +76,11 @@ pub enum Event<'a> {
         case: &'a str,
         error: String,
     },
+    /// Folders in `DIR/cases` that are no case of this sweep (an earlier version of the sweep
+    /// file, or another sweep's): left alone and not tabulated.
+    Foreign {
+        folders: &'a [String],
+    },
 }
 
 /// The results of one case, read back from its `summary.json`.
@@ -495,6 +500,13 @@ pub fn run(
     for name in &skipped {
         on(Event::Skipped { case: name });
     }
+    let foreign: Vec<String> = folder_list(&out.join("cases"))
+        .into_iter()
+        .filter(|f| !sweep.cases.iter().any(|c| &c.name == f))
+        .collect();
+    if !foreign.is_empty() {
+        on(Event::Foreign { folders: &foreign });
+    }
     for (name, step) in &resuming {
         on(Event::Resuming {
             case: name,
@@ -786,8 +798,8 @@ fn compute_fits(sweep: &Sweep, results: &[CaseResult]) -> Vec<FitResult> {
         .collect()
 }
 
-/// The names of the folders in `dir`, sorted, for a message ("nothing" if none).
-fn folder_names(dir: &Path) -> String {
+/// The names of the folders in `dir`, sorted (none if it is missing).
+fn folder_list(dir: &Path) -> Vec<String> {
     let mut names: Vec<String> = std::fs::read_dir(dir)
         .into_iter()
         .flatten()
@@ -796,6 +808,12 @@ fn folder_names(dir: &Path) -> String {
         .map(|e| e.file_name().to_string_lossy().into_owned())
         .collect();
     names.sort();
+    names
+}
+
+/// [`folder_list`] for a message ("nothing" if none).
+fn folder_names(dir: &Path) -> String {
+    let names = folder_list(dir);
     if names.is_empty() {
         "nothing".into()
     } else {
