@@ -33,7 +33,8 @@ pub struct RunArgs {
     /// Output folder (default: runs/<scenario name>).
     #[arg(long, conflicts_with = "resume")]
     pub out: Option<PathBuf>,
-    /// Allow writing into a folder that already holds a run.
+    /// Allow writing into a folder that already holds a run: its results are replaced and its
+    /// snapshots (damage images, VTU frames, plots) removed. Never another command's results.
     #[arg(long, conflicts_with = "resume")]
     pub overwrite: bool,
     /// Accept a time step above the stable limit, or a memory estimate above the machine's RAM.
