@@ -135,7 +135,7 @@ pub fn preflight(s: &Scenario, shown: &str, force: bool) -> Result<Simulation> {
     let sim = Simulation::new(s).map_err(|e| input_error(format!("{shown}: {e}")))?;
     check_dt(&sim, force).map_err(|e| input_error(format!("{shown}: {e}")))?;
     // Not an error: a structure parked clear of the ice is how a floating sheet is checked.
-    let reach_s = s.structure.start_gap_m / s.speed_m_per_s();
+    let reach_s = sim.reaches_ice_at_s();
     if reach_s >= s.run.duration_s {
         tracing::warn!(
             "{shown}: the structure reaches the ice at t = {reach_s:.4} s (structure.start_gap_m / speed), not before run.duration_s = {} s ends: the run records no ice load",

@@ -574,14 +574,12 @@ impl Scenario {
             ),
         ] {
             if let Some(sigma) = strength {
-                let (lo, hi) = STRENGTH_RANGE_PA;
-                if !(sigma.is_finite() && (lo..=hi).contains(&sigma)) {
-                    return Err(bad(
-                        strength_key,
-                        sigma,
-                        format!("must be in [{lo:e}, {hi:e}] Pa (ice: ~0.5–15 MPa; the unit is Pa, not MPa)"),
-                    ));
-                }
+                in_range(
+                    strength_key,
+                    sigma,
+                    STRENGTH_RANGE_PA,
+                    "Pa (ice: ~0.5–15 MPa; the unit is Pa, not MPa)",
+                )?;
             }
             if let Some(s0) = stretch {
                 pos(stretch_key, s0)?;

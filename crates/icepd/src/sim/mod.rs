@@ -464,6 +464,12 @@ impl Simulation {
         ((self.scenario.water.sheet_interval_s / self.dt).round() as u64).max(1)
     }
 
+    /// When the structure's contact range reaches the ice edge (s): `structure.start_gap_m`
+    /// over its speed.
+    pub fn reaches_ice_at_s(&self) -> f64 {
+        self.scenario.structure.start_gap_m / self.structure.velocity.x
+    }
+
     pub fn resolved(&self) -> Resolved {
         let n = self.ice.len();
         let steps = (self.scenario.run.duration_s / self.dt).ceil() as u64;
@@ -487,7 +493,7 @@ impl Simulation {
             memory_estimate_bytes: mem,
             fixed_particles: self.bc.group.iter().filter(|g| **g != 0).count(),
             structure_start_x_m: self.structure.position.x,
-            reaches_ice_at_s: self.scenario.structure.start_gap_m / self.structure.velocity.x,
+            reaches_ice_at_s: self.reaches_ice_at_s(),
             fixed_edge_clearance: self.fixed_edge_clearance(),
             characteristic_length_m: forces::characteristic_length(
                 self.ice.pmb.youngs_modulus,
