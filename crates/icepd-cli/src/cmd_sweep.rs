@@ -90,8 +90,7 @@ pub fn run(a: &SweepArgs) -> Result<()> {
     };
     // Log progress at most every few seconds per case, so parallel jobs stay readable.
     let last_log: Mutex<Vec<(String, Instant)>> = Mutex::new(Vec::new());
-    let on = |e: Event<'_>| {
-        match e {
+    let on = |e: Event<'_>| match e {
         Event::Skipped { case } => tracing::info!("case {case}: finished earlier, kept"),
         Event::Started {
             case,
@@ -145,12 +144,12 @@ pub fn run(a: &SweepArgs) -> Result<()> {
             "case {case}: interrupted at step {step} (t = {time_s:.4} s), checkpoint kept"
         ),
         Event::Failed { case, error } => tracing::error!("case {case}: failed: {error}"),
-        Event::Foreign { folders } => tracing::warn!(
-            "{}/cases holds folders that are no case of this sweep, left alone and not tabulated: {}",
-            out.display(),
-            folders.join(", ")
-        ),
-    }
+        Event::Foreign { folders } => {
+            let (dir, list) = (out.display(), folders.join(", "));
+            tracing::warn!(
+                "{dir}/cases: not cases of this sweep, left alone, not tabulated: {list}"
+            )
+        }
     };
     let report = match sweep::run(&sw, &out, &opts, &on) {
         Err(e @ SweepError::Interrupted { .. }) => {
