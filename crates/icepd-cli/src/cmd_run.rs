@@ -16,15 +16,6 @@ use std::time::Instant;
 /// The demo scenario, built into the binary so `icepd run` works from anywhere.
 pub const DEMO_TOML: &str = include_str!("../../../scenarios/demo.toml");
 
-/// Files that mark a folder as holding (part of) a run.
-pub const RUN_MARKERS: [&str; 5] = [
-    "summary.json",
-    "run.json",
-    CHECKPOINT_FILE,
-    "ice_load.csv",
-    "scenario.resolved.toml",
-];
-
 #[derive(Args, Debug)]
 pub struct RunArgs {
     /// Scenario file (TOML); default: the built-in demo (scenarios/demo.toml), or with
@@ -325,20 +316,18 @@ pub(crate) fn command_line() -> String {
         .join(" ")
 }
 
-/// Refuses to start a run in a folder that holds another command's results, or a run (any of
-/// [`RUN_MARKERS`]) unless `overwrite`.
+/// Refuses to start a run in a folder that holds another command's results, or a run (any
+/// trace of one, `output::folder`) unless `overwrite`.
 pub fn prepare_run_dir(dir: &Path, overwrite: bool) -> Result<()> {
     if let Some(why) = folder::refusal(dir, ResultKind::Run, true) {
         return Err(input_error(why));
     }
-    if !overwrite {
-        if let Some(m) = RUN_MARKERS.iter().find(|m| dir.join(m).exists()) {
-            return Err(input_error(format!(
-                "output folder {} already holds a run ({m}); choose another --out, continue it with --resume {}, or pass --overwrite",
-                dir.display(),
-                dir.display()
-            )));
-        }
+    if let Some((_, m)) = folder::results_in(dir).filter(|_| !overwrite) {
+        return Err(input_error(format!(
+            "output folder {} already holds a run ({m}); choose another --out, continue it with --resume {}, or pass --overwrite",
+            dir.display(),
+            dir.display()
+        )));
     }
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))
 }
