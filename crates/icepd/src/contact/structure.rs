@@ -68,11 +68,46 @@ impl StructureParticles {
     /// and deck, which the particle hull leaves open) then repel like the others: without
     /// this, debris catching up with the bow from behind entered the hull through the aft
     /// cut unopposed and met the wall from inside (`tests/regression_open_aft_cut.rs`).
+    ///
+    /// Blocks of `WALL_BLOCK`³ cells are ruled out first by the distance at their centre
+    /// (again by the Lipschitz bound, with a cell of margin): most of a hull's box lies far
+    /// inside or outside it. The cells of the other blocks get the same test as before, so the
+    /// same cells are occupied (paper 5.1: `icepd check` 5.4 s → 2.3–2.7 s, with the fixed
+    /// edges' pruned search `sim::least_signed_distance`).
     pub fn occupy_wall_zone(&mut self, shape: &crate::bodies::Shape, range: f64) {
         use crate::bodies::Geometry;
+        const WALL_BLOCK: usize = 4;
         let g = &self.grid;
-        let [nx, ny, _] = g.dims;
+        let [nx, ny, nz] = g.dims;
         let reach = range + 0.5 * 3f64.sqrt() * g.cell;
+        let centre_of = |ijk: [f64; 3]| {
+            DVec3::from_array(std::array::from_fn(|k| {
+                g.origin[k] + (ijk[k] + 0.5) * g.cell
+            }))
+        };
+        let nb = [nx, ny, nz].map(|n| n.div_ceil(WALL_BLOCK));
+        let near: Vec<bool> = (0..nb[0] * nb[1] * nb[2])
+            .into_par_iter()
+            .map(|b| {
+                let bijk = [b % nb[0], (b / nb[0]) % nb[1], b / (nb[0] * nb[1])];
+                // The block's cells' centres span [first, last] per axis.
+                let span = |k: usize| {
+                    let first = bijk[k] * WALL_BLOCK;
+                    let last = (first + WALL_BLOCK).min(g.dims[k]) - 1;
+                    (first as f64, last as f64)
+                };
+                let (mut mid, mut half2) = ([0.0; 3], 0.0);
+                for (k, m) in mid.iter_mut().enumerate() {
+                    let (a, z) = span(k);
+                    *m = 0.5 * (a + z);
+                    half2 += (0.5 * (z - a) * g.cell).powi(2);
+                }
+                let d = shape.signed_distance(centre_of(mid));
+                // A NaN distance keeps the block (its cells are tested one by one).
+                let far = d.abs() > reach + half2.sqrt() + g.cell;
+                !far
+            })
+            .collect();
         self.occupied
             .par_iter_mut()
             .enumerate()
@@ -81,9 +116,12 @@ impl StructureParticles {
                     return;
                 }
                 let ijk = [c % nx, (c / nx) % ny, c / (nx * ny)];
-                let centre = DVec3::from_array(std::array::from_fn(|k| {
-                    g.origin[k] + (ijk[k] as f64 + 0.5) * g.cell
-                }));
+                let b = ijk[0] / WALL_BLOCK
+                    + nb[0] * (ijk[1] / WALL_BLOCK + nb[1] * (ijk[2] / WALL_BLOCK));
+                if !near[b] {
+                    return;
+                }
+                let centre = centre_of(ijk.map(|i| i as f64));
                 *occ = shape.signed_distance(centre).abs() <= reach;
             });
     }
@@ -741,4 +779,96 @@ pub fn structure_contact_energy(
         })
         .collect();
     Some(parts.iter().sum::<f64>() * body.lattice.volume())
+}
+
+#[cfg(test)]
+mod wall_zone_tests {
+    use super::*;
+    use crate::bodies::{
+        Cone, ConeConfig, Geometry, Shape, ShipBow, ShipBowConfig, Sphere, SphereConfig,
+        VerticalCylinder, VerticalCylinderConfig,
+    };
+
+    /// The block-culled wall zone occupies exactly the cells that testing every cell does, for
+    /// each kind of shape (the paper's bow at two contact ranges: its box has 10⁵–10⁶ cells).
+    #[test]
+    fn block_culling_occupies_the_cells_the_test_of_every_cell_does() {
+        let shapes = [
+            (
+                Shape::ShipBow(ShipBow::new(&ShipBowConfig::paper()).unwrap()),
+                0.25,
+            ),
+            (
+                Shape::ShipBow(ShipBow::new(&ShipBowConfig::paper()).unwrap()),
+                0.5,
+            ),
+            (
+                Shape::VerticalCylinder(
+                    VerticalCylinder::new(&VerticalCylinderConfig {
+                        radius_m: 1.0,
+                        height_m: 3.0,
+                        waterline_z_m: None,
+                    })
+                    .unwrap(),
+                ),
+                0.125,
+            ),
+            (
+                Shape::Cone(
+                    Cone::new(&ConeConfig {
+                        base_radius_m: 3.0,
+                        top_radius_m: 0.5,
+                        height_m: 4.0,
+                        waterline_z_m: 1.5,
+                    })
+                    .unwrap(),
+                ),
+                0.125,
+            ),
+            (
+                Shape::Sphere(Sphere::new(&SphereConfig { radius_m: 2.0 }).unwrap()),
+                0.125,
+            ),
+        ];
+        for (shape, range) in shapes {
+            let spacing = 0.5 * range;
+            let pts = shape.surface_points(spacing);
+            let nrm: Vec<DVec3> = pts.iter().map(|p| shape.outward_normal(*p)).collect();
+            let mut sp = StructureParticles::new(pts, nrm, spacing * spacing * range, range);
+            let before = sp.occupied.clone();
+            sp.occupy_wall_zone(&shape, range);
+            let g = &sp.grid;
+            let [nx, ny, _] = g.dims;
+            let reach = range + 0.5 * 3f64.sqrt() * g.cell;
+            let every: Vec<bool> = (0..before.len())
+                .map(|c| {
+                    let ijk = [c % nx, (c / nx) % ny, c / (nx * ny)];
+                    let centre = DVec3::from_array(std::array::from_fn(|k| {
+                        g.origin[k] + (ijk[k] as f64 + 0.5) * g.cell
+                    }));
+                    before[c] || shape.signed_distance(centre).abs() <= reach
+                })
+                .collect();
+            let added = every
+                .iter()
+                .zip(&before)
+                .filter(|(e, b)| **e && !**b)
+                .count();
+            println!(
+                "{:?}-like shape, range {range} m: {} cells, {added} added to the wall zone",
+                g.dims,
+                every.len()
+            );
+            // The bow's aft cut and deck have no surface particles: the zone must add their
+            // cells (the test must exercise it); a sphere's particles cover it whole.
+            if matches!(shape, Shape::ShipBow(_)) {
+                assert!(added > 0, "the wall zone must add the aft cut's cells");
+            }
+            let differ = every.iter().zip(&sp.occupied).position(|(a, b)| a != b);
+            assert_eq!(
+                differ, None,
+                "cell {differ:?} differs from the test of every cell"
+            );
+        }
+    }
 }

@@ -15,6 +15,7 @@ use crate::output::{self, CsvWriter, FloatFormat, PvdWriter, VtuFrame};
 use crate::record::{RunInfo, RunRecord};
 use crate::scenario::{Edge, Scenario};
 use glam::DVec3;
+use rayon::prelude::*;
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -536,13 +537,14 @@ impl Simulation {
                     Edge::YPlus => (0..nx).map(|ix| (ix, ny - b)).collect(),
                     Edge::YMinus => (0..nx).map(|ix| (ix, b - 1)).collect(),
                 };
-                let gap_at = |t: f64| {
-                    face.iter()
-                        .flat_map(|&(ix, iy)| (0..nz).map(move |iz| (ix, iy, iz)))
-                        .map(|(ix, iy, iz)| self.structure.signed_distance_at(point(ix, iy, iz), t))
-                        .fold(f64::INFINITY, f64::min)
-                };
-                let gaps: Vec<f64> = times.iter().map(|&t| gap_at(t)).collect();
+                let points: Vec<DVec3> = face
+                    .iter()
+                    .flat_map(|&(ix, iy)| (0..nz).map(move |iz| point(ix, iy, iz)))
+                    .collect();
+                let gaps: Vec<f64> = times
+                    .par_iter()
+                    .map(|&t| least_signed_distance(&self.structure, &points, t))
+                    .collect();
                 let clearance_m = gaps.iter().copied().fold(f64::INFINITY, f64::min);
                 let first_within = |d: f64| {
                     times
@@ -835,4 +837,92 @@ pub fn riska_resistance(s: &Scenario) -> f64 {
         speed_ms: s.speed_m_per_s(),
     };
     riska(&input).r_n
+}
+
+/// The least signed distance of `structure` at time `t` from `points`: the minimum over all
+/// of them, with the exact distance computed only for the points whose distance from the
+/// structure's bounding box (a lower bound) is below the least found so far — the same value
+/// as the minimum over every point, at fewer exact queries (`icepd check` spent 1.5 s of 5 on
+/// paper 5.1's fixed edges).
+fn least_signed_distance(structure: &RigidBody, points: &[DVec3], t: f64) -> f64 {
+    let (lo, hi) = structure.bounding_box_at(t);
+    let mut bounded: Vec<(f64, DVec3)> = points
+        .iter()
+        .map(|&p| (distance_outside_box(p, lo, hi), p))
+        .collect();
+    bounded.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+    let mut least = f64::INFINITY;
+    for (bound, p) in bounded {
+        if bound >= least {
+            break;
+        }
+        least = least.min(structure.signed_distance_at(p, t));
+    }
+    least
+}
+
+/// The distance of `p` from the box [lo, hi] where `p` lies outside it (a lower bound of a
+/// contained body's signed distance), −∞ inside it (where the body's may be negative).
+fn distance_outside_box(p: DVec3, lo: DVec3, hi: DVec3) -> f64 {
+    let gap = (lo - p).max(p - hi).max(DVec3::ZERO);
+    if gap == DVec3::ZERO {
+        f64::NEG_INFINITY
+    } else {
+        gap.length()
+    }
+}
+
+#[cfg(test)]
+mod clearance_tests {
+    use super::*;
+    use crate::bodies::{ShipBow, ShipBowConfig};
+
+    /// The pruned search gives the plain minimum over every point, bit for bit, for points
+    /// all round the paper's bow and inside it, at several times.
+    #[test]
+    fn least_signed_distance_is_the_minimum_over_every_point() {
+        let bow = RigidBody::new(
+            Shape::ShipBow(ShipBow::new(&ShipBowConfig::paper()).unwrap()),
+            DVec3::new(-20.0, 0.0, 0.0),
+            DVec3::new(1.5, 0.0, 0.0),
+        );
+        // A lattice of points over a box larger than the bow's path: some inside the hull.
+        let points: Vec<DVec3> = (0..40)
+            .flat_map(|i| (0..30).flat_map(move |j| (0..6).map(move |k| (i, j, k))))
+            .map(|(i, j, k)| {
+                DVec3::new(
+                    -40.0 + 1.37 * i as f64,
+                    -16.0 + 1.1 * j as f64,
+                    -9.0 + 2.3 * k as f64,
+                )
+            })
+            .collect();
+        let mut inside = 0;
+        for t in [0.0, 3.3, 7.9, 15.0] {
+            let every = points
+                .iter()
+                .map(|&p| bow.signed_distance_at(p, t))
+                .fold(f64::INFINITY, f64::min);
+            inside += (every < 0.0) as usize;
+            let pruned = least_signed_distance(&bow, &points, t);
+            assert_eq!(
+                pruned.to_bits(),
+                every.to_bits(),
+                "t = {t}: {pruned} vs {every}"
+            );
+            // And for a row of points beside the hull only (all outside its box).
+            let beside: Vec<DVec3> = (0..200)
+                .map(|i| DVec3::new(-40.0 + 0.125 * i as f64, 12.0, -0.3))
+                .collect();
+            let every = beside
+                .iter()
+                .map(|&p| bow.signed_distance_at(p, t))
+                .fold(f64::INFINITY, f64::min);
+            assert_eq!(
+                least_signed_distance(&bow, &beside, t).to_bits(),
+                every.to_bits()
+            );
+        }
+        assert!(inside > 0, "some points must lie inside the hull");
+    }
 }
