@@ -981,7 +981,11 @@ fn command_line_settings_apply_to_every_case() {
     assert!(md.contains("`ice.layers = 2`"), "{md}");
     let varied = vec![sweep::parse_setting("ice.thickness_m=1.0").unwrap()];
     let e = Sweep::load_with(&p, &varied).unwrap_err().to_string();
-    assert!(e.contains("ice.thickness_m"), "{e}");
+    // Named as the flag it came from, not as the file's [set].
+    assert!(
+        e.contains("--set ice.thickness_m") && e.contains("varies this key"),
+        "{e}"
+    );
     let bad = vec![sweep::parse_setting("ice.layerz=2").unwrap()];
     let e = Sweep::load_with(&p, &bad).unwrap_err().to_string();
     assert!(e.contains("layerz"), "{e}");

@@ -157,6 +157,9 @@ impl Sweep {
             Some(Value::Table(t)) => flatten_unique("[set]", t)?,
             Some(v) => return Err(input(format!("set = {v}: must be a table"))),
         };
+        // The file's own [set] is checked against its [vary]; the command line's `--set`
+        // against the cases below, with a message that names the flag.
+        let file_set = set.clone();
         for (k, v) in extra {
             split_path(k).map_err(|e| input(format!("--set {k}: {e}")))?;
             set.retain(|(k2, _)| k2 != k);
@@ -173,7 +176,7 @@ impl Sweep {
                         "nothing to vary: give [vary] axes or [[case]] entries",
                     ))
                 }
-                (Some(Value::Table(t)), None) => axes_cases(t, &set)?,
+                (Some(Value::Table(t)), None) => axes_cases(t, &file_set)?,
                 (Some(v), None) => return Err(input(format!("vary = {v}: must be a table"))),
                 (None, Some(Value::Array(a))) => explicit_cases(a)?,
                 (None, Some(v)) => {
@@ -189,7 +192,7 @@ impl Sweep {
                     .any(|d| d.overrides.iter().any(|(k2, _)| k2 == k));
             if overridden {
                 return Err(input(format!(
-                    "--set {k}: the sweep sets this key per case, so it cannot be set for all of them"
+                    "--set {k}: the sweep varies this key per case, so it cannot be set for all of them (edit the sweep file's [vary] or [[case]] instead)"
                 )));
             }
         }
