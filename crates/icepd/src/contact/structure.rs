@@ -108,21 +108,36 @@ impl StructureParticles {
                 !far
             })
             .collect();
+        // Along a row of cells, a cell at |d| > reach also rules out the next cells within
+        // |d| − reach of it (the same bound).
         self.occupied
-            .par_iter_mut()
+            .par_chunks_mut(nx)
             .enumerate()
-            .for_each(|(c, occ)| {
-                if *occ {
-                    return;
+            .for_each(|(row, occ)| {
+                let (j, k) = (row % ny, row / ny);
+                let mut i = 0;
+                while i < nx {
+                    let b = i / WALL_BLOCK + nb[0] * (j / WALL_BLOCK + nb[1] * (k / WALL_BLOCK));
+                    if !near[b] {
+                        i = (i / WALL_BLOCK + 1) * WALL_BLOCK;
+                        continue;
+                    }
+                    if occ[i] {
+                        i += 1;
+                        continue;
+                    }
+                    let d = shape
+                        .signed_distance(centre_of([i as f64, j as f64, k as f64]))
+                        .abs();
+                    occ[i] = d <= reach;
+                    // Cells n·cell < d − reach further on are out of reach too.
+                    let skip = if d > reach && d.is_finite() {
+                        (((d - reach) / g.cell).ceil() as usize).saturating_sub(1)
+                    } else {
+                        0
+                    };
+                    i += 1 + skip;
                 }
-                let ijk = [c % nx, (c / nx) % ny, c / (nx * ny)];
-                let b = ijk[0] / WALL_BLOCK
-                    + nb[0] * (ijk[1] / WALL_BLOCK + nb[1] * (ijk[2] / WALL_BLOCK));
-                if !near[b] {
-                    return;
-                }
-                let centre = centre_of(ijk.map(|i| i as f64));
-                *occ = shape.signed_distance(centre).abs() <= reach;
             });
     }
 }

@@ -338,7 +338,11 @@ impl Simulation {
         let range = 2.0 * s.contact.radius_factor * dx;
         // Each surface particle stands for a patch spacing² of a shell one dx thick, so the
         // contact stiffness of the hull does not depend on the chosen spacing.
-        let normals: Vec<DVec3> = points.iter().map(|p| shape.outward_normal(*p)).collect();
+        // One exact distance per particle (~10 µs on a bow): in parallel, in order.
+        let normals: Vec<DVec3> = points
+            .par_iter()
+            .map(|p| shape.outward_normal(*p))
+            .collect();
         let mut structure_particles =
             StructureParticles::new(points, normals, spacing * spacing * dx, range);
         if s.contact.structure_model == contact::StructureModel::Surface {
