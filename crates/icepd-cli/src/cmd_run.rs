@@ -585,6 +585,22 @@ pub fn run(a: &RunArgs) -> Result<()> {
             None => String::new(),
         }
     );
+    if !summary.max_panel_pressures.is_empty() {
+        let panels: Vec<String> = summary
+            .max_panel_pressures
+            .iter()
+            .map(|m| {
+                format!(
+                    "{} m {:.2} MPa ({:.0} kN at {:.2} s)",
+                    m.side_m,
+                    m.pressure_pa / 1e6,
+                    m.force_n / 1e3,
+                    m.t_s
+                )
+            })
+            .collect();
+        println!("largest hull panel pressures: {}", panels.join(", "));
+    }
     println!("results in {}/ ({})", out.display(), written_files(&s.run));
     Ok(())
 }
@@ -595,6 +611,7 @@ fn written_files(run: &icepd::scenario::RunConfig) -> String {
         "summary.json",
         "run.json",
         "ice_load.csv",
+        "hull_panels.csv",
         "fragments.csv",
         "energy.csv",
         "plots/",

@@ -1,6 +1,8 @@
 //! Analysis of results: fragments (connected components of intact bonds), load statistics,
 //! the dominant period of a load history and its load peaks.
 
+pub mod panels;
+
 use crate::bonds::PdBody;
 
 /// Fragment id per particle: connected components of the graph of intact bonds, numbered

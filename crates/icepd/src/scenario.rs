@@ -368,6 +368,11 @@ pub struct RunConfig {
     pub checkpoint_every_steps: u64,
     /// Write a checkpoint every this many minutes of wall time; 0 = not by time.
     pub checkpoint_every_min: f64,
+    /// Sides of the hull panels whose largest pressure `hull_panels.csv` records (m), at
+    /// least two lattice spacings each; default 0.5, 1, 2 and 4 m, those of them that are
+    /// (`analysis::panels`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub panel_sides_m: Option<Vec<f64>>,
 }
 
 impl Default for RunConfig {
@@ -385,6 +390,7 @@ impl Default for RunConfig {
             mean_window_start_s: 0.0,
             checkpoint_every_steps: 0,
             checkpoint_every_min: 10.0,
+            panel_sides_m: None,
         }
     }
 }
@@ -484,6 +490,15 @@ impl Scenario {
 
     pub fn dx(&self) -> f64 {
         self.ice.thickness_m / self.ice.layers as f64
+    }
+
+    /// The hull panel sides of `hull_panels.csv` (m): `run.panel_sides_m`, or the defaults of
+    /// at least two lattice spacings.
+    pub fn panel_sides(&self) -> Vec<f64> {
+        self.run
+            .panel_sides_m
+            .clone()
+            .unwrap_or_else(|| crate::analysis::panels::default_sides(2.0 * self.dx()))
     }
 
     pub fn speed_m_per_s(&self) -> f64 {
@@ -855,6 +870,25 @@ impl Scenario {
         }
         if r.load_every == 0 {
             return Err(bad("run.load_every", 0, "must be ≥ 1 step"));
+        }
+        if let Some(sides) = &r.panel_sides_m {
+            let min = 2.0 * self.dx();
+            let allowed = format!(
+                "1 to 8 sides in [{}, 100] m (two lattice spacings at the least), increasing",
+                compact_number(&format!("{}", (min * 1e9).round() / 1e9))
+            );
+            if sides.is_empty() || sides.len() > 8 {
+                return Err(bad("run.panel_sides_m", format!("{sides:?}"), allowed));
+            }
+            if let Some(a) = sides
+                .iter()
+                .find(|a| !(a.is_finite() && **a >= min && **a <= 100.0))
+            {
+                return Err(bad("run.panel_sides_m", a, allowed));
+            }
+            if sides.windows(2).any(|w| w[1] <= w[0]) {
+                return Err(bad("run.panel_sides_m", format!("{sides:?}"), allowed));
+            }
         }
         if r.log_every == 0 {
             return Err(bad("run.log_every", 0, "must be ≥ 1 step"));

@@ -318,3 +318,67 @@ fn fixed_edge_clearance_is_the_cylinders_distance_from_the_held_particles() {
     let sim = Simulation::new(&Scenario::from_toml(&toml).unwrap()).unwrap();
     assert!(sim.resolved().fixed_edge_clearance.is_empty());
 }
+
+/// `hull_panels.csv` (`analysis::panels`): with a load row every step, a panel large enough to
+/// hold the whole structure carries the step's whole ice load (the contact forces it reads
+/// are the ones Eq. 11 sums), the small panels no more than it, and the summary's maxima are
+/// the file's.
+#[test]
+fn hull_panels_carry_the_ice_load_and_concentrate_it_on_small_panels() {
+    let toml = cylinder_scenario(2.0, 0.5, 0.05).replace(
+        "[run]",
+        "[run]\nload_every = 1\npanel_sides_m = [0.5, 1.0, 100.0]",
+    );
+    let s = Scenario::from_toml(&toml).unwrap();
+    assert_eq!(s.panel_sides(), vec![0.5, 1.0, 100.0]);
+    let dir = tempdir();
+    let summary = icepd::sim::run(&s, &dir, |_| {}).unwrap();
+    let read = |name: &str| -> Vec<Vec<f64>> {
+        std::fs::read_to_string(dir.join(name))
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(|c| c.parse().unwrap()).collect())
+            .collect()
+    };
+    let loads = read("ice_load.csv");
+    let panels = read("hull_panels.csv");
+    assert_eq!(loads.len(), panels.len());
+    let (mut in_contact, mut worst) = (0, 0.0f64);
+    for (l, p) in loads.iter().zip(&panels) {
+        assert_eq!(l[0], p[0], "the same times");
+        let total = (l[1] * l[1] + l[2] * l[2] + l[3] * l[3]).sqrt();
+        let (f05, f1, f100) = (p[2], p[5], p[8]);
+        // The panels sum the same contact forces as the load, in another order.
+        assert!(
+            (f100 - total).abs() <= 1e-9 * total + 1e-6,
+            "t = {}: the 100 m panel carries {f100} N, the load is {total} N",
+            p[0]
+        );
+        if total > 1e3 {
+            worst = worst.max((f100 - total).abs() / total);
+        }
+        // p = F / a² (a small panel may hold more force than the whole: the lateral loads on
+        // the two sides cancel in the total).
+        assert!((p[1] - f05 / 0.25).abs() <= 1e-9 * p[1].max(1.0));
+        assert!((p[4] - f1).abs() <= 1e-9 * p[4].max(1.0));
+        if total > 0.0 {
+            in_contact += 1;
+        }
+    }
+    println!("{in_contact} rows in contact; 100 m panel against the load: worst {worst:.2e}");
+    assert!(in_contact > 100, "{in_contact} rows in contact");
+    let m = &summary.max_panel_pressures;
+    assert_eq!(m.len(), 3);
+    let best = panels.iter().map(|p| p[1]).fold(0.0, f64::max);
+    assert_eq!(m[0].pressure_pa, best);
+    assert!(m[0].pressure_pa > m[1].pressure_pa && m[1].pressure_pa > m[2].pressure_pa);
+    // A bad panel size is refused naming the key: below two lattice spacings (0.4 m here).
+    let bad = toml.replace("[0.5, 1.0, 100.0]", "[0.3]");
+    let e = Scenario::from_toml(&bad).unwrap_err().to_string();
+    assert!(e.contains("run.panel_sides_m") && e.contains("0.4"), "{e}");
+    let e = Scenario::from_toml(&toml.replace("[0.5, 1.0, 100.0]", "[1.0, 0.5]"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("increasing"), "{e}");
+}

@@ -122,6 +122,12 @@ fn interrupted_and_resumed_run_writes_identical_output() {
             .unwrap();
         e.write_all(b"0.5,130,1,1,1,1,1,1,1,1,1,1,1,1,1,1\n0.6,1")
             .unwrap();
+        // hull_panels.csv follows ice_load.csv's rows: a row past them, then a torn one.
+        let mut h = std::fs::OpenOptions::new()
+            .append(true)
+            .open(parts.join("hull_panels.csv"))
+            .unwrap();
+        h.write_all(b"9,9,9,9\n1.5,2").unwrap();
     }
     let RunOutcome::Interrupted { step, .. } = run_until(&s, &parts, Some(250), true) else {
         panic!("the resumed run stops on request");
@@ -132,6 +138,7 @@ fn interrupted_and_resumed_run_writes_identical_output() {
     };
     for f in [
         "ice_load.csv",
+        "hull_panels.csv",
         "fragments.csv",
         "energy.csv",
         "vtk/ice.pvd",

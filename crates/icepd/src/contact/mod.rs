@@ -16,7 +16,7 @@ pub use grid::CellGrid;
 pub use ice::{ice_contact_energy, IceContact};
 pub use structure::{
     structure_contact_energy, structure_ice, structure_ice_power, structure_ice_with,
-    surface_wall_force, surface_wall_potential, HullPower, Sliding, StructureContact,
+    surface_wall_force, surface_wall_potential, ContactForce, HullPower, Sliding, StructureContact,
     StructureParticles, WallKnee,
 };
 

@@ -268,6 +268,27 @@ pub fn structure_ice_power(
     sliding: Sliding,
     params: &ContactParams,
 ) -> ([f64; 3], HullPower) {
+    let (load, power, _) =
+        structure_ice_recorded(body, pos, structure, shape, origin, sliding, params, false);
+    (load, power)
+}
+
+/// One ice particle's contact force on the structure (N), as Eq. 11 sums it.
+pub type ContactForce = (u32, DVec3);
+
+/// [`structure_ice_power`], with `record` also returning each ice particle's force on the
+/// structure ([`ContactForce`], in particle order).
+#[allow(clippy::too_many_arguments)]
+fn structure_ice_recorded(
+    body: &mut PdBody,
+    pos: &[Vec<Real>; 3],
+    structure: &StructureParticles,
+    shape: Option<&crate::bodies::Shape>,
+    origin: DVec3,
+    sliding: Sliding,
+    params: &ContactParams,
+    record: bool,
+) -> ([f64; 3], HullPower, Vec<ContactForce>) {
     use crate::bodies::Geometry;
     let surface = match params.structure_model {
         StructureModel::Surface => shape,
@@ -291,7 +312,7 @@ pub fn structure_ice_power(
     let occupied = &structure.occupied;
     const CH: usize = 2048;
     let [fx, fy, fz] = body.force.split_mut();
-    let partial: Vec<([f64; 3], HullPower)> = fx
+    let partial: Vec<([f64; 3], HullPower, Vec<ContactForce>)> = fx
         .par_chunks_mut(CH)
         .zip(fy.par_chunks_mut(CH))
         .zip(fz.par_chunks_mut(CH))
@@ -299,6 +320,7 @@ pub fn structure_ice_power(
         .map(|(c, ((fx, fy), fz))| {
             let mut load = [0.0f64; 3];
             let mut power = HullPower::default();
+            let mut recorded = Vec::new();
             for l in 0..fx.len() {
                 let i = c * CH + l;
                 let p = [
@@ -344,19 +366,24 @@ pub fn structure_ice_power(
                     vi,
                 );
                 apply_wall_force(f, vi, [&mut fx[l], &mut fy[l], &mut fz[l]], &mut load);
+                if record && f != DVec3::ZERO {
+                    recorded.push((i as u32, -f * vi));
+                }
             }
-            (load, power)
+            (load, power, recorded)
         })
         .collect();
     let mut total = [0.0f64; 3];
     let mut power = HullPower::default();
-    for (p, w) in partial {
+    let mut recorded = Vec::new();
+    for (p, w, r) in partial {
         for k in 0..3 {
             total[k] += p[k];
         }
         power = power.add(w);
+        recorded.extend(r);
     }
-    (total, power)
+    (total, power, recorded)
 }
 
 /// Where one ice particle was last measured against the structure, and how far it may move
@@ -404,6 +431,11 @@ pub struct StructureContact {
     pub blocks_skipped: usize,
     /// What crushing, friction and the rebound limit dissipated at the last step.
     pub power: HullPower,
+    /// Set to have the next evaluations record each ice particle's force on the structure
+    /// into `recorded` (for the hull panels, `analysis::panels`).
+    pub record: bool,
+    /// The contact forces of the last evaluation with `record` (empty without).
+    pub recorded: Vec<ContactForce>,
 }
 
 impl StructureContact {
@@ -414,6 +446,8 @@ impl StructureContact {
             evaluated: 0,
             blocks_skipped: 0,
             power: HullPower::default(),
+            record: false,
+            recorded: Vec::new(),
         }
     }
 
@@ -438,15 +472,27 @@ impl StructureContact {
             (StructureModel::Surface, Some(s)) => s,
             _ => {
                 self.evaluated = body.len();
-                let (load, power) =
-                    structure_ice_power(body, pos, structure, shape, origin, sliding, params);
+                let (load, power, recorded) = structure_ice_recorded(
+                    body,
+                    pos,
+                    structure,
+                    shape,
+                    origin,
+                    sliding,
+                    params,
+                    self.record,
+                );
                 self.power = power;
+                self.recorded = recorded;
                 return load;
             }
         };
         if self.anchors.len() != body.len() {
+            let record = self.record;
             *self = StructureContact::new(body.len());
+            self.record = record;
         }
+        let record = self.record;
         let motion = motion.filter(|m| m.travel.len() == self.keys.len());
         let mu = params.friction;
         let rho = body.pmb.density;
@@ -470,7 +516,9 @@ impl StructureContact {
         let travel = speed * time;
         let vel = &body.v;
         let [fx, fy, fz] = body.force.split_mut();
-        let partial: Vec<([f64; 3], usize, usize, HullPower)> = fx
+        // Per chunk: load, particles evaluated, blocks skipped, power, recorded forces.
+        type Chunk = ([f64; 3], usize, usize, HullPower, Vec<ContactForce>);
+        let partial: Vec<Chunk> = fx
             .par_chunks_mut(CH)
             .zip(fy.par_chunks_mut(CH))
             .zip(fz.par_chunks_mut(CH))
@@ -480,6 +528,7 @@ impl StructureContact {
             .map(|(c, ((((fx, fy), fz), anchors), keys))| {
                 let mut load = [0.0f64; 3];
                 let mut power = HullPower::default();
+                let mut recorded = Vec::new();
                 let (mut evaluated, mut skipped) = (0, 0);
                 let r = c * CH..c * CH + fx.len();
                 let (px, py, pz) = (&pos[0][r.clone()], &pos[1][r.clone()], &pos[2][r]);
@@ -563,6 +612,9 @@ impl StructureContact {
                             vi,
                         );
                         apply_wall_force(f, vi, [&mut fx[l], &mut fy[l], &mut fz[l]], &mut load);
+                        if record && f != DVec3::ZERO {
+                            recorded.push((i as u32, -f * vi));
+                        }
                     }
                     // The block's key: the least room any of its particles has left, in the
                     // units of travel + motion bound (see `keys`).
@@ -586,19 +638,21 @@ impl StructureContact {
                         *key = room + m - BLOCK_MARGIN;
                     }
                 }
-                (load, evaluated, skipped, power)
+                (load, evaluated, skipped, power, recorded)
             })
             .collect();
         let mut total = [0.0f64; 3];
         (self.evaluated, self.blocks_skipped) = (0, 0);
         self.power = HullPower::default();
-        for (p, e, b, w) in partial {
+        self.recorded.clear();
+        for (p, e, b, w, r) in partial {
             for k in 0..3 {
                 total[k] += p[k];
             }
             self.evaluated += e;
             self.blocks_skipped += b;
             self.power = self.power.add(w);
+            self.recorded.extend(r);
         }
         total
     }

@@ -2,6 +2,7 @@
 //! `Simulation` with one `step()`, and a `run()` that writes the results of a scenario.
 
 use crate::analysis;
+use crate::analysis::panels::{HullPanels, PanelLoad};
 use crate::bodies::{Geometry, RigidBody, Shape};
 use crate::bonds::{PdBody, Real};
 use crate::checkpoint::{self, CheckpointError, Decoder, Encoder};
@@ -72,6 +73,12 @@ pub struct Simulation {
     /// Energy the non-conservative forces took from the ice so far, tallied each step; NaN
     /// after a resume from a checkpoint of format 1, 2 or 3, which did not carry it (all of it).
     pub dissipated: Dissipated,
+    /// The hull panels of `hull_panels.csv` (`run.panel_sides_m`, `analysis::panels`).
+    pub panels: HullPanels,
+    /// Set before a step to have that step's contact forces read into `panel_loads`.
+    pub record_panels: bool,
+    /// The most loaded panel of each size at the last step with `record_panels`.
+    pub panel_loads: Vec<PanelLoad>,
 }
 
 /// Energy the forces without a potential took from the ice since the start of the run (J,
@@ -427,6 +434,12 @@ impl Simulation {
             )));
         }
         let pos = xref.clone();
+        // Each surface particle stands for spacing² of hull (as in the contact).
+        let panels = HullPanels::new(
+            &structure_particles.points,
+            spacing * spacing,
+            &s.panel_sides(),
+        );
         let exposure = (s.water.drag_coefficient > 0.0).then(|| forces::Exposure::new(&ice));
         let water_faces = (s.water.buoyancy == forces::Buoyancy::Hydrostatic).then(|| {
             let fixed = (0..n).filter(|&i| bc.group[i] != 0).collect();
@@ -461,6 +474,9 @@ impl Simulation {
             kick_pending: false,
             fracture_j: 0.0,
             dissipated: Dissipated::default(),
+            panels,
+            record_panels: false,
+            panel_loads: Vec::new(),
         })
     }
 
@@ -734,6 +750,7 @@ impl Simulation {
         }
         let t_ice = Instant::now();
         let origin = self.structure.origin_at(self.time);
+        self.structure_contact.record = self.record_panels;
         self.load = self.structure_contact.apply(
             &mut self.ice,
             &self.pos,
@@ -749,10 +766,29 @@ impl Simulation {
             },
             &self.scenario.contact,
         );
+        if self.record_panels {
+            self.panel_loads = self.read_panels(origin);
+        }
         let t_end = Instant::now();
         // (t4, t5) with t4 − t3 the structure's share and t5 − t4 the ice–ice share.
         let structure = t_end - t_ice;
         (t_start + structure, t_end)
+    }
+
+    /// The most loaded hull panels of the structure contact just applied, from the force of
+    /// each ice particle in contact on the structure (those Eq. 11 sums), at its position in
+    /// the structure's frame.
+    fn read_panels(&self, origin: DVec3) -> Vec<PanelLoad> {
+        let contacts: Vec<(DVec3, DVec3)> = self
+            .structure_contact
+            .recorded
+            .iter()
+            .map(|&(i, f)| {
+                let p = DVec3::from_array(std::array::from_fn(|k| self.pos[k][i as usize] as f64));
+                (p - origin, f)
+            })
+            .collect();
+        self.panels.loads(&contacts)
     }
 
     /// Lindqvist's resistance for this scenario's ship, ice and speed (no submersion term);

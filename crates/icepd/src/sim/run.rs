@@ -64,6 +64,80 @@ pub struct RunSummary {
     pub timings: StepTimings,
     /// Where the structure's work on the ice went, at the end of the run (J).
     pub energy: EnergyBudget,
+    /// Per hull panel size, the most loaded panel of the run (`hull_panels.csv`, sampled every
+    /// `run.load_every` steps; `analysis::panels`).
+    pub max_panel_pressures: Vec<PanelMax>,
+}
+
+/// The most loaded hull panel of one size over a run.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct PanelMax {
+    pub side_m: f64,
+    /// Largest mean pressure over a panel (Pa), its force (N), hull area (m²) and time (s).
+    pub pressure_pa: f64,
+    pub force_n: f64,
+    pub area_m2: f64,
+    pub t_s: f64,
+}
+
+/// Columns of `hull_panels.csv` for panel sides `sides` (m): the time, then per side the
+/// pressure, force and hull area of the most loaded panel.
+pub fn panel_columns(sides: &[f64]) -> Vec<String> {
+    let mut c = vec!["t_s".to_string()];
+    for a in sides {
+        c.extend([
+            format!("p_{a}m_pa"),
+            format!("f_{a}m_n"),
+            format!("area_{a}m_m2"),
+        ]);
+    }
+    c
+}
+
+/// The most loaded panel of each side over the rows of `hull_panels.csv` at `path` (all of
+/// the run's rows, those of earlier segments too); none where the file cannot be read.
+fn panel_maxima(path: &Path, sides: &[f64]) -> Vec<PanelMax> {
+    let cols = panel_columns(sides);
+    let Ok(text) = std::fs::read_to_string(path) else {
+        return Vec::new();
+    };
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| {
+            l.split(',')
+                .map_while(|c| c.parse().ok())
+                .collect::<Vec<f64>>()
+        })
+        .filter(|r| r.len() == cols.len())
+        .collect();
+    sides
+        .iter()
+        .enumerate()
+        .map(|(k, &side_m)| {
+            let at = 1 + 3 * k;
+            let best = rows
+                .iter()
+                .filter(|r| r[at].is_finite())
+                .max_by(|a, b| a[at].total_cmp(&b[at]));
+            match best {
+                Some(r) => PanelMax {
+                    side_m,
+                    pressure_pa: r[at],
+                    force_n: r[at + 1],
+                    area_m2: r[at + 2],
+                    t_s: r[0],
+                },
+                None => PanelMax {
+                    side_m,
+                    pressure_pa: 0.0,
+                    force_n: 0.0,
+                    area_m2: 0.0,
+                    t_s: 0.0,
+                },
+            }
+        })
+        .collect()
 }
 
 /// Progress report to the caller.
@@ -484,6 +558,20 @@ pub fn run_with(
                 None,
             )
         };
+    // `hull_panels.csv` has a row with each row of `ice_load.csv`; a run begun by a version
+    // without it starts the file at the resume.
+    let panel_cols = panel_columns(&sim.panels.sides());
+    let panel_path = dir.join("hull_panels.csv");
+    let mut panel_csv = if opts.resume && panel_path.is_file() {
+        CsvWriter::resume(
+            &panel_path,
+            &panel_cols,
+            st.load_rows,
+            FloatFormat::default(),
+        )?
+    } else {
+        CsvWriter::create(&panel_path, &panel_cols)?
+    };
     if !opts.resume {
         // The budget's first row: the state it is measured from.
         energy_csv.write_row(&energy_row(sim.time, sim.step, &sim.energy_budget(0.0)))?;
@@ -577,6 +665,9 @@ pub fn run_with(
             }
             // The step's last half kick waits for the next step's first pass unless
             // something below reads the velocities (`finish_kick`).
+            // The hull panels are read at the steps that write a load row.
+            let next = sim.step + 1;
+            sim.record_panels = next % run.load_every as u64 == 0 || next == steps;
             let f = sim.step_deferring_kick();
             if !(f[0].is_finite() && f[1].is_finite() && f[2].is_finite()) {
                 sim.finish_kick();
@@ -618,6 +709,11 @@ pub fn run_with(
                     sim.structure.origin_at(sim.time).x,
                     sim.ice.bonds_broken() as f64,
                 ])?;
+                let mut row = vec![sim.time];
+                for l in &sim.panel_loads {
+                    row.extend([l.pressure_pa, l.force_n, l.area_m2]);
+                }
+                panel_csv.write_row(&row)?;
                 st.ts.push(sim.time);
                 st.fx.push(m[0]);
                 st.fy.push(m[1]);
@@ -683,7 +779,8 @@ pub fn run_with(
             csv.finish()?;
             frag_csv.finish()?;
             energy_csv.finish()?;
-            let summary = finish_summary(&sim, &res, &st, wall, t0);
+            panel_csv.finish()?;
+            let summary = finish_summary(&sim, dir, &res, &st, wall, t0);
             plot_loads(dir, &st.ts, &st.fx, &st.fy, &st.fz)?;
             plot_energy(dir)?;
             let json = serde_json::to_string_pretty(&summary).expect("summary serialises");
@@ -702,6 +799,7 @@ pub fn run_with(
 
 fn finish_summary(
     sim: &Simulation,
+    dir: &Path,
     res: &Resolved,
     st: &LoopState,
     wall: Instant,
@@ -756,6 +854,7 @@ fn finish_summary(
         contact_rebuilds: sim.ice_contact.rebuilds,
         timings: sim.timings,
         energy: sim.energy_budget(st.work_in),
+        max_panel_pressures: panel_maxima(&dir.join("hull_panels.csv"), &sim.panels.sides()),
     }
 }
 

@@ -1,0 +1,254 @@
+//! Local ice pressure on the structure: the largest mean pressure over hull panels of given
+//! sizes, the quantity of ice-class design rules and of pressure–area curves (the global load
+//! of Eq. 11 says nothing of how concentrated it is).
+//!
+//! A panel of side a is a cube of side a in the structure's frame, placed on a grid of pitch
+//! a/2 from the hull's lowest corner (overlapping panels, so a load patch is never split
+//! between panels by more than half).
+//! Its load is the vector sum of the contact forces of the ice particles inside it, and its
+//! pressure that load's magnitude over the nominal panel area a², as design rules and
+//! pressure–area curves take it. The hull area inside the cube (what the structure's surface
+//! particles in it stand for, each a patch of spacing²) is reported beside it: a² for a flat
+//! hull square to the grid, up to √3·a² for one cutting the cube diagonally, less where the
+//! cube only grazes the hull or holds the stem line. Dividing by that area instead would
+//! favour the grazing panels.
+
+use glam::DVec3;
+use std::collections::HashMap;
+
+/// The largest panel pressure of one size at one time.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PanelLoad {
+    /// Panel side a (m).
+    pub side_m: f64,
+    /// The largest |Σ F| / a² over the panels (Pa); 0 without contact.
+    pub pressure_pa: f64,
+    /// That panel's |Σ F| (N) and the hull area inside it (m²).
+    pub force_n: f64,
+    pub area_m2: f64,
+}
+
+/// The panel grids of a structure, one per panel size (static, in the structure's frame).
+#[derive(Clone, Debug)]
+pub struct HullPanels {
+    grids: Vec<SizeGrid>,
+}
+
+#[derive(Clone, Debug)]
+struct SizeGrid {
+    side: f64,
+    /// Corner of cell (0, 0, 0): the hull's lowest corner less a quarter panel, so that a
+    /// panel larger than the structure holds it whole (and the ice touching it).
+    origin: DVec3,
+    /// Hull area per grid cell (m²), cells of side a/2; a panel is 2 × 2 × 2 cells.
+    area: HashMap<[i64; 3], f64>,
+}
+
+impl SizeGrid {
+    fn cell_of(&self, p: DVec3) -> [i64; 3] {
+        let q = (p - self.origin) / (0.5 * self.side);
+        [q.x.floor() as i64, q.y.floor() as i64, q.z.floor() as i64]
+    }
+}
+
+impl HullPanels {
+    /// Panels of each side in `sides_m` over the surface `points` (structure frame), each point
+    /// standing for `patch_area` m² of hull.
+    pub fn new(points: &[DVec3], patch_area: f64, sides_m: &[f64]) -> HullPanels {
+        let lo = points
+            .iter()
+            .copied()
+            .reduce(DVec3::min)
+            .unwrap_or(DVec3::ZERO);
+        let grids = sides_m
+            .iter()
+            .map(|&side| {
+                let mut g = SizeGrid {
+                    side,
+                    origin: lo - DVec3::splat(0.25 * side),
+                    area: HashMap::new(),
+                };
+                for &p in points {
+                    *g.area.entry(g.cell_of(p)).or_insert(0.0) += patch_area;
+                }
+                g
+            })
+            .collect();
+        HullPanels { grids }
+    }
+
+    /// The panel sides (m).
+    pub fn sides(&self) -> Vec<f64> {
+        self.grids.iter().map(|g| g.side).collect()
+    }
+
+    /// The most loaded panel of each size for the contact forces `contacts`: (position in the
+    /// structure's frame, force on the structure in N), in any order.
+    pub fn loads(&self, contacts: &[(DVec3, DVec3)]) -> Vec<PanelLoad> {
+        self.grids
+            .iter()
+            .map(|g| {
+                let mut force: HashMap<[i64; 3], DVec3> = HashMap::new();
+                for &(p, f) in contacts {
+                    *force.entry(g.cell_of(p)).or_insert(DVec3::ZERO) += f;
+                }
+                let mut best = PanelLoad {
+                    side_m: g.side,
+                    ..PanelLoad::default()
+                };
+                let nominal = g.side * g.side;
+                // Every panel holding a loaded cell: lower corners c − {0, 1}³.
+                let mut corners: Vec<[i64; 3]> = force
+                    .keys()
+                    .flat_map(|c| {
+                        (0..8)
+                            .map(move |m| [c[0] - (m & 1), c[1] - ((m >> 1) & 1), c[2] - (m >> 2)])
+                    })
+                    .collect();
+                // A fixed order, so ties resolve the same way on every run.
+                corners.sort_unstable();
+                corners.dedup();
+                for w in corners {
+                    let (mut f, mut area) = (DVec3::ZERO, 0.0);
+                    for m in 0..8 {
+                        let c = [w[0] + (m & 1), w[1] + ((m >> 1) & 1), w[2] + (m >> 2)];
+                        if let Some(v) = force.get(&c) {
+                            f += *v;
+                        }
+                        area += g.area.get(&c).copied().unwrap_or(0.0);
+                    }
+                    let p = f.length() / nominal;
+                    if p > best.pressure_pa {
+                        best = PanelLoad {
+                            side_m: g.side,
+                            pressure_pa: p,
+                            force_n: f.length(),
+                            area_m2: area,
+                        };
+                    }
+                }
+                best
+            })
+            .collect()
+    }
+}
+
+/// The default panel sides (m), of those at least `min_side` (two lattice spacings).
+pub fn default_sides(min_side: f64) -> Vec<f64> {
+    [0.5, 1.0, 2.0, 4.0]
+        .into_iter()
+        .filter(|&a| a >= min_side)
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A flat wall x = 0.01 m of points at spacing s (each s² of hull), `size` × `size` m,
+    /// y from 0 and z from −size/2.
+    fn wall(s: f64, size: f64) -> Vec<DVec3> {
+        let n = (size / s).round() as i64;
+        (0..n)
+            .flat_map(|j| (0..n).map(move |k| (j, k)))
+            .map(|(j, k)| {
+                DVec3::new(
+                    0.01,
+                    (j as f64 + 0.5) * s,
+                    (k as f64 + 0.5) * s - 0.5 * size,
+                )
+            })
+            .collect()
+    }
+
+    /// A uniform pressure p on the whole wall: every panel size sees p, and the panel's force
+    /// is p times its hull area, a² for a wall square to the grid.
+    #[test]
+    fn a_uniform_pressure_is_read_by_every_panel_size() {
+        let s = 0.0625;
+        let panels = HullPanels::new(&wall(s, 6.0), s * s, &[0.5, 1.0, 2.0]);
+        let p = 2.0e6;
+        // The ice particles pressing on it, at spacing 0.125 m just in front of the wall.
+        let contacts: Vec<(DVec3, DVec3)> = (0..48)
+            .flat_map(|j| (0..48).map(move |k| (j, k)))
+            .map(|(j, k)| {
+                let at = DVec3::new(
+                    0.06,
+                    (j as f64 + 0.5) * 0.125,
+                    (k as f64 + 0.5) * 0.125 - 3.0,
+                );
+                (at, DVec3::new(-p * 0.125 * 0.125, 0.0, 0.0))
+            })
+            .collect();
+        for l in panels.loads(&contacts) {
+            assert!((l.pressure_pa - p).abs() < 1e-9 * p, "{l:?}");
+            assert!((l.area_m2 - l.side_m * l.side_m).abs() < 1e-9, "{l:?}");
+            assert!(
+                (l.force_n - p * l.area_m2).abs() < 1e-6 * l.force_n,
+                "{l:?}"
+            );
+        }
+    }
+
+    /// A wall at 45° to the grid: a panel holds √2·a² of it or less, and the pressure stays the
+    /// load over a² — the nominal area, as pressure–area curves take it.
+    #[test]
+    fn a_tilted_wall_reports_its_hull_area_beside_the_nominal_pressure() {
+        let s = 0.05;
+        // The plane x = y, from (0, 0) to (6, 6) along it, z in [−3, 3].
+        let n = (6.0 * 2f64.sqrt() / s) as i64;
+        let m = (6.0 / s) as i64;
+        let pts: Vec<DVec3> = (0..n)
+            .flat_map(|j| (0..m).map(move |k| (j, k)))
+            .map(|(j, k)| {
+                let t = (j as f64 + 0.5) * s / 2f64.sqrt();
+                DVec3::new(t, t, (k as f64 + 0.5) * s - 3.0)
+            })
+            .collect();
+        let panels = HullPanels::new(&pts, s * s, &[1.0]);
+        let f = DVec3::new(-1.0e5, 1.0e5, 0.0);
+        let l = panels.loads(&[(DVec3::new(3.02, 3.01, 0.3), f)])[0];
+        assert!((l.force_n - f.length()).abs() < 1e-6, "{l:?}");
+        assert!((l.pressure_pa - f.length()).abs() < 1e-6, "{l:?}");
+        assert!(l.area_m2 > 0.0 && l.area_m2 <= 2f64.sqrt() * 1.02, "{l:?}");
+    }
+
+    /// A point load: every panel size carries the whole force, and its pressure falls as 1/a².
+    #[test]
+    fn a_point_load_gives_pressure_falling_as_the_panel_area_grows() {
+        let s = 0.125;
+        let panels = HullPanels::new(&wall(s, 20.0), s * s, &[0.5, 1.0, 2.0, 4.0]);
+        let f = DVec3::new(-1.0e5, 0.0, 0.0);
+        let loads = panels.loads(&[(DVec3::new(0.05, 10.1, 0.2), f)]);
+        for l in &loads {
+            assert!((l.force_n - 1.0e5).abs() < 1e-6, "{l:?}");
+            assert!(
+                (l.pressure_pa - 1.0e5 / (l.side_m * l.side_m)).abs() < 1e-6 * l.pressure_pa,
+                "{l:?}"
+            );
+        }
+        // No contact, no pressure.
+        assert!(panels.loads(&[]).iter().all(|l| l.pressure_pa == 0.0));
+    }
+
+    /// Two loads a panel side apart: the small panels see one each, a panel holding both sees
+    /// their sum (the vector sum: opposed loads cancel).
+    #[test]
+    fn a_panel_sums_the_loads_inside_it() {
+        let s = 0.125;
+        let panels = HullPanels::new(&wall(s, 20.0), s * s, &[0.5, 4.0]);
+        let f = DVec3::new(-1.0e5, 0.0, 0.0);
+        let at = |y: f64| DVec3::new(0.05, y, 0.2);
+        let l = panels.loads(&[(at(10.1), f), (at(11.1), f)]);
+        assert!((l[0].force_n - 1.0e5).abs() < 1e-6, "{:?}", l[0]);
+        assert!((l[1].force_n - 2.0e5).abs() < 1e-6, "{:?}", l[1]);
+        let l = panels.loads(&[(at(10.1), f), (at(10.2), -f)]);
+        assert!(l[1].force_n < 1e-6, "{:?}", l[1]);
+    }
+
+    #[test]
+    fn default_sides_are_at_least_the_smallest_allowed() {
+        assert_eq!(default_sides(0.25), vec![0.5, 1.0, 2.0, 4.0]);
+        assert_eq!(default_sides(1.0), vec![1.0, 2.0, 4.0]);
+    }
+}
