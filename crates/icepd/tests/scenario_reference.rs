@@ -118,6 +118,7 @@ bow_length_m = 4.0
 parallel_length_m = 20.0
 [run]
 dt_s = 1.0e-5
+panel_sides_m = [1.0, 3.0]
 "#,
     ),
     (
