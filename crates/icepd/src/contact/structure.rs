@@ -72,8 +72,9 @@ impl StructureParticles {
     /// Blocks of `WALL_BLOCK`³ cells are ruled out first by the distance at their centre
     /// (again by the Lipschitz bound, with a cell of margin): most of a hull's box lies far
     /// inside or outside it. The cells of the other blocks get the same test as before, so the
-    /// same cells are occupied (paper 5.1: `icepd check` 5.4 s → 2.3–2.7 s, with the fixed
-    /// edges' pruned search `sim::least_signed_distance`).
+    /// same cells are occupied (paper 5.1: `icepd check` 5.4 s → 2.0–2.4 s, with the row skip
+    /// below, the parallel normals and the fixed edges' pruned search
+    /// `sim::least_signed_distance`).
     pub fn occupy_wall_zone(&mut self, shape: &crate::bodies::Shape, range: f64) {
         use crate::bodies::Geometry;
         const WALL_BLOCK: usize = 4;
