@@ -140,6 +140,24 @@ fn panel_maxima(path: &Path, sides: &[f64]) -> Vec<PanelMax> {
         .collect()
 }
 
+/// How many leading data rows of the CSV file at `path` are whole (`columns` numbers) and no
+/// later than `t` (its first column): the rows a resume from time `t` keeps.
+fn rows_up_to(path: &Path, columns: usize, t: f64) -> Result<u64, SimError> {
+    let text = std::fs::read_to_string(path)?;
+    let rows = text
+        .split_inclusive('\n')
+        .skip(1)
+        .take_while(|line| {
+            let cells: Vec<f64> = line
+                .strip_suffix('\n')
+                .map(|l| l.split(',').map_while(|c| c.parse().ok()).collect())
+                .unwrap_or_default();
+            cells.len() == columns && cells[0] <= t
+        })
+        .count();
+    Ok(rows as u64)
+}
+
 /// Progress report to the caller.
 pub struct RunProgress {
     pub step: u64,
@@ -558,17 +576,14 @@ pub fn run_with(
                 None,
             )
         };
-    // `hull_panels.csv` has a row with each row of `ice_load.csv`; a run begun by a version
-    // without it starts the file at the resume.
+    // `hull_panels.csv` has a row with each row of `ice_load.csv`. On a resume it keeps its
+    // whole rows up to the checkpoint's time: a run begun by a version without it starts the
+    // file at the resume, and one continued by such a version for a while has a gap there.
     let panel_cols = panel_columns(&sim.panels.sides());
     let panel_path = dir.join("hull_panels.csv");
     let mut panel_csv = if opts.resume && panel_path.is_file() {
-        CsvWriter::resume(
-            &panel_path,
-            &panel_cols,
-            st.load_rows,
-            FloatFormat::default(),
-        )?
+        let rows = rows_up_to(&panel_path, panel_cols.len(), sim.time)?;
+        CsvWriter::resume(&panel_path, &panel_cols, rows, FloatFormat::default())?
     } else {
         CsvWriter::create(&panel_path, &panel_cols)?
     };
@@ -867,4 +882,29 @@ fn engaged_window(sim: &Simulation, first_contact: Option<f64>, ts: &[f64]) -> O
     let t1 = sim.time;
     let samples = ts.iter().filter(|t| **t >= t0 && **t <= t1).count();
     (speed > 0.0 && t0.is_finite() && samples >= 10).then_some([t0, t1])
+}
+
+#[cfg(test)]
+mod resume_rows_tests {
+    use super::*;
+
+    /// A resume keeps the whole rows up to the checkpoint's time: not a row past it, not a
+    /// torn or short one, and every earlier one even where rows are missing before it (a gap
+    /// left by a version that did not write the file).
+    #[test]
+    fn rows_up_to_keeps_the_whole_rows_until_the_checkpoint() {
+        let p = std::env::temp_dir().join(format!("icepd-rows-up-to-{}.csv", std::process::id()));
+        std::fs::write(&p, "t_s,a,b\n0.1,1,2\n0.2,1,2\n0.9,1,2\n1.5,1,2\n2.0,1").unwrap();
+        assert_eq!(rows_up_to(&p, 3, 1.0).unwrap(), 3);
+        assert_eq!(rows_up_to(&p, 3, 0.9).unwrap(), 3);
+        assert_eq!(rows_up_to(&p, 3, 5.0).unwrap(), 4, "the torn last row goes");
+        assert_eq!(rows_up_to(&p, 3, 0.0).unwrap(), 0);
+        std::fs::write(&p, "t_s,a,b\n0.1,1,2\n9,9\n0.3,1,2\n").unwrap();
+        assert_eq!(
+            rows_up_to(&p, 3, 1.0).unwrap(),
+            1,
+            "rows stop at a short one"
+        );
+        std::fs::remove_file(&p).unwrap();
+    }
 }
