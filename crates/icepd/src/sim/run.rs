@@ -70,7 +70,7 @@ pub struct RunSummary {
 }
 
 /// The most loaded hull panel of one size over a run.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
 pub struct PanelMax {
     pub side_m: f64,
     /// Largest mean pressure over a panel (Pa), its force (N), hull area (m²) and time (s).
@@ -130,10 +130,7 @@ fn panel_maxima(path: &Path, sides: &[f64]) -> Vec<PanelMax> {
                 },
                 None => PanelMax {
                     side_m,
-                    pressure_pa: 0.0,
-                    force_n: 0.0,
-                    area_m2: 0.0,
-                    t_s: 0.0,
+                    ..PanelMax::default()
                 },
             }
         })
