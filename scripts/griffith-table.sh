@@ -2,7 +2,9 @@
 # Griffith's crack (icepd verify griffith): a centre-cracked plate of the paper's ice
 # (E = 1.8 GPa, s0t = 0.000625, dx = 1 cm, m = 3, 7 layers, W = 4a, H = 2W) against
 # sigma_c = sqrt(E G/(pi a))/F(2a/W), for cracks of 4, 6, 8 and 12 horizons, and at a = 4 and
-# 8 horizons the loading rate (10/20/40 wave transits) and the thickness (11 layers).
+# 8 horizons the loading rate (10/20/40 wave transits), the thickness (11 layers) and the
+# height between the grips (H = 3W, 4W). Each row also has the running crack's speed over the
+# plate's Rayleigh speed (blank for results written before it was measured).
 #   scripts/griffith-table.sh [OUTDIR] [THREADS]      (default docs/results/griffith, 1 thread)
 # Writes OUTDIR/<case>/griffith.{json,csv}, OUTDIR/griffith.csv (one row per case) and prints it.
 set -euo pipefail
@@ -23,10 +25,13 @@ run a4-ramp10 --a-over-horizon 4 --ramp-transits 10
 run a4-ramp40 --a-over-horizon 4 --ramp-transits 40
 run a8-ramp40 --a-over-horizon 8 --ramp-transits 40
 run a4-layers11 --a-over-horizon 4 --layers 11
+run a4-h3 --a-over-horizon 4 --height-over-width 3
+run a4-h4 --a-over-horizon 4 --height-over-width 4
+run a8-h3 --a-over-horizon 8 --height-over-width 3
 python3 - "$out" <<'PY' | tee "$out/griffith.csv"
 import json, os, sys
 out = sys.argv[1]
-print("case,a_over_horizon,layers,ramp_transits,particles,lattice_g_j_m2,continuum_g_j_m2,griffith_mpa,peak_mpa,peak_ratio,initiation_ratio,crack_growth,steps,wall_s")
+print("case,a_over_horizon,height_over_width,layers,ramp_transits,particles,lattice_g_j_m2,continuum_g_j_m2,griffith_mpa,peak_mpa,peak_ratio,initiation_ratio,crack_growth,crack_speed_m_s,crack_speed_ratio,steps,wall_s")
 for name in sorted(os.listdir(out)):
     p = os.path.join(out, name, "griffith.json")
     if not os.path.isfile(p):
@@ -34,8 +39,10 @@ for name in sorted(os.listdir(out)):
     r = json.load(open(p))
     c = r["config"]
     ini = r["initiation_ratio"]
-    print(f"{name},{c['a_over_horizon']},{c['layers']},{c['ramp_transits']},{r['particles']},"
+    v, vr = r.get("crack_speed_m_s"), r.get("crack_speed_ratio")
+    print(f"{name},{c['a_over_horizon']},{c['height_over_width']},{c['layers']},{c['ramp_transits']},{r['particles']},"
           f"{r['lattice_fracture_energy_j_m2']:.2f},{r['continuum_fracture_energy_j_m2']:.2f},"
           f"{r['griffith_stress_pa']/1e6:.4f},{r['peak_stress_pa']/1e6:.4f},{r['peak_ratio']:.3f},"
-          f"{'' if ini is None else f'{ini:.3f}'},{r['final_crack_growth']:.2f},{r['steps']},{r['wall_s']:.1f}")
+          f"{'' if ini is None else f'{ini:.3f}'},{r['final_crack_growth']:.2f},"
+          f"{'' if v is None else f'{v:.0f}'},{'' if vr is None else f'{vr:.3f}'},{r['steps']},{r['wall_s']:.1f}")
 PY

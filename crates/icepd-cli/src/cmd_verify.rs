@@ -556,10 +556,22 @@ fn griffith(a: &GriffithArgs) -> Result<()> {
     if let Some(dir) = &a.out {
         let mut csv = CsvWriter::create(
             dir.join("griffith.csv"),
-            &["t_s", "strain", "stress_pa", "new_broken_bonds"],
+            &[
+                "t_s",
+                "strain",
+                "stress_pa",
+                "new_broken_bonds",
+                "crack_half_length_m",
+            ],
         )?;
         for p in &history {
-            csv.write_row(&[p.time_s, p.strain, p.stress_pa, p.new_broken_bonds as f64])?;
+            csv.write_row(&[
+                p.time_s,
+                p.strain,
+                p.stress_pa,
+                p.new_broken_bonds as f64,
+                p.crack_half_length_m,
+            ])?;
         }
         csv.finish()?;
         icepd::output::write_atomic(
@@ -635,5 +647,12 @@ fn griffith(a: &GriffithArgs) -> Result<()> {
         "crack half-length at the end {:.2} a; {} steps of {:.3e} s in {:.1} s ({} threads)",
         res.final_crack_growth, res.steps, res.dt_s, res.wall_s, res.threads
     );
+    match (res.crack_speed_m_s, res.crack_speed_ratio) {
+        (Some(v), Some(r)) => println!(
+            "crack speed {v:.0} m/s across the middle of the ligament = {r:.3} of the Rayleigh speed {:.0} m/s (shear {:.0} m/s)",
+            res.rayleigh_speed_m_s, res.shear_speed_m_s
+        ),
+        _ => println!("the crack did not run across the middle of the ligament"),
+    }
     Ok(())
 }

@@ -1,6 +1,7 @@
 //! Griffith's crack (`icepd::verify::griffith`): a centre-cracked plate of the paper's ice
 //! grows its crack near the remote stress linear elastic fracture mechanics gives for the
-//! lattice's fracture energy, and that stress falls as a^(−1/2) with the crack length.
+//! lattice's fracture energy, that stress falls as a^(−1/2) with the crack length, and the
+//! running crack stays below the Rayleigh wave speed.
 //! Coarse plates (a of 3 and 4.5 horizons); `docs/validation.md` has the finer ones.
 
 use icepd::verify::griffith::{run, GriffithConfig, GriffithResult};
@@ -15,7 +16,7 @@ fn plate(a_over_horizon: f64) -> GriffithResult {
     };
     let (res, history) = run(&cfg, |_| {}).unwrap();
     println!(
-        "a = {a_over_horizon} δ: {} particles, G {:.2} J/m² (G0 {:.2}), σc {:.4} MPa, peak {:.4} MPa ({:.3}), first break {:?}, crack {:.2} a, {} steps",
+        "a = {a_over_horizon} δ: {} particles, G {:.2} J/m² (G0 {:.2}), σc {:.4} MPa, peak {:.4} MPa ({:.3}), first break {:?}, crack {:.2} a, speed {:?} of c_R, {} steps",
         res.particles,
         res.lattice_fracture_energy_j_m2,
         res.continuum_fracture_energy_j_m2,
@@ -24,6 +25,7 @@ fn plate(a_over_horizon: f64) -> GriffithResult {
         res.peak_ratio,
         res.initiation_ratio,
         res.final_crack_growth,
+        res.crack_speed_ratio,
         res.steps
     );
     // Elastic up to the first break: the stress grows with the strain, from zero.
@@ -52,6 +54,11 @@ fn a_centre_crack_grows_at_griffiths_stress_and_it_scales_as_one_over_root_a() {
         );
         let first = r.initiation_ratio.expect("a bond beyond the crack broke");
         assert!(first <= r.peak_ratio && first > 0.5, "{r:?}");
+        // A mode I crack runs below the Rayleigh wave speed (Freund's limit).
+        let speed = r
+            .crack_speed_ratio
+            .expect("the crack ran across the ligament");
+        assert!(speed > 0.0 && speed < 1.0, "{r:?}");
     }
     // Same W/2a, so the same width factor: σ ∝ a^(−1/2), a ratio of sqrt(1.5) = 1.225.
     let ratio = short.peak_stress_pa / long.peak_stress_pa;

@@ -116,6 +116,17 @@ pub struct GriffithResult {
     /// The crack's half-length at the end over a (the new crack, measured where the broken
     /// bonds cross the crack plane).
     pub final_crack_growth: f64,
+    /// Mean speed of the running crack tip (m/s): the slope of its position against time
+    /// while it crosses the middle half of the ligament, from a + ¼(W/2 − a) to
+    /// a + ¾(W/2 − a). None when it did not cross it in at least three jumps.
+    pub crack_speed_m_s: Option<f64>,
+    /// The plate's Rayleigh wave speed (plane stress, the model's ν = 1/4), the limit of a
+    /// mode I crack's speed in linear elastic fracture mechanics (Freund 1990), and the shear
+    /// wave speed sqrt(E / (2 (1 + ν) ρ)) (m/s).
+    pub rayleigh_speed_m_s: f64,
+    pub shear_speed_m_s: f64,
+    /// crack_speed / rayleigh_speed.
+    pub crack_speed_ratio: Option<f64>,
     pub steps: u64,
     pub dt_s: f64,
     pub wall_s: f64,
@@ -131,6 +142,9 @@ pub struct GriffithPoint {
     pub stress_pa: f64,
     /// Bonds broken beyond the initial crack.
     pub new_broken_bonds: u64,
+    /// Half-length of the crack (m): the farthest a broken bond crosses the crack plane from
+    /// the plate's middle.
+    pub crack_half_length_m: f64,
 }
 
 /// Tada's finite-width factor for a centre crack of length 2a in a plate of width W,
@@ -143,6 +157,31 @@ pub fn centre_crack_width_factor(lambda: f64) -> f64 {
 /// Griffith–Irwin critical remote stress (Pa), plane stress: sqrt(E G / (π a)) / F(2a/W).
 pub fn griffith_stress(e: f64, g: f64, a: f64, w: f64) -> f64 {
     (e * g / (PI * a)).sqrt() / centre_crack_width_factor(2.0 * a / w)
+}
+
+/// Rayleigh wave speed over the shear wave speed, c_R/c_s, for κ² = (c_s/c_p)²: the root in
+/// (0, 1) of η³ − 8η² + (24 − 16κ²)η − 16(1 − κ²) = 0, η = (c_R/c_s)², Rayleigh's equation
+/// (2 − η)² = 4 sqrt(1 − η) sqrt(1 − κ²η) with its root η = 0 divided out. The cubic is −16(1 − κ²)
+/// at 0 and 1 at 1, so bisection finds it.
+pub fn rayleigh_speed_ratio(kappa_sq: f64) -> f64 {
+    let f = |e: f64| ((e - 8.0) * e + 24.0 - 16.0 * kappa_sq) * e - 16.0 * (1.0 - kappa_sq);
+    let (mut lo, mut hi) = (0.0f64, 1.0f64);
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if f(mid) < 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    (0.5 * (lo + hi)).sqrt()
+}
+
+/// Rayleigh and shear wave speeds (m/s) of a thin plate in plane stress: c_s² = E/(2(1 + ν)ρ),
+/// c_p² = E/((1 − ν²)ρ), so κ² = (1 − ν)/2.
+pub fn plane_stress_wave_speeds(e: f64, nu: f64, rho: f64) -> (f64, f64) {
+    let cs = (e / (2.0 * (1.0 + nu) * rho)).sqrt();
+    (rayleigh_speed_ratio(0.5 * (1.0 - nu)) * cs, cs)
 }
 
 impl GriffithConfig {
@@ -318,6 +357,10 @@ pub fn run(
     let (mut peak, mut peak_strain) = (0.0f64, 0.0);
     let mut initiation = None;
     let mut first_break = None;
+    // The crack tip, from the new broken bonds crossing the crack plane as they break.
+    let mut tip = a;
+    let mut scanned = first_new;
+    let mut tip_history: Vec<(f64, f64)> = Vec::new();
     let mut step: u64 = 0;
     body.compute_bond_forces();
     loop {
@@ -338,6 +381,17 @@ pub fn run(
             let m: Vec<f64> = (0..3).map(|k| 0.5 * (p[k] + q[k])).collect();
             first_break = Some([(m[0] - x_mid).abs() - a, m[1] - y_mid, m[2]]);
         }
+        let reach_before = tip;
+        for &(i, j) in &body.broken_pairs[scanned..] {
+            let (p, q) = (lattice.position(i as usize), lattice.position(j as usize));
+            if let Some(x) = crossing_x(p, q, y_mid) {
+                tip = tip.max((x - x_mid).abs());
+            }
+        }
+        scanned = body.broken_pairs.len();
+        if tip > reach_before {
+            tip_history.push((time, tip));
+        }
         if stress > peak {
             peak = stress;
             peak_strain = strain;
@@ -349,6 +403,7 @@ pub fn run(
                 strain,
                 stress_pa: stress,
                 new_broken_bonds: new,
+                crack_half_length_m: tip,
             };
             history.push(row);
             if step.is_multiple_of(500) {
@@ -359,18 +414,21 @@ pub fn run(
             break;
         }
     }
-    // How far the crack ran: the new broken bonds that cross the crack plane.
-    let tip = body.broken_pairs[first_new..]
+    // How fast it ran: across the middle half of the ligament between the tip and the edge.
+    let ligament = 0.5 * w - a;
+    let span = [a + 0.25 * ligament, a + 0.75 * ligament];
+    let running: Vec<(f64, f64)> = tip_history
         .iter()
-        .filter_map(|&(i, j)| {
-            crossing_x(
-                lattice.position(i as usize),
-                lattice.position(j as usize),
-                y_mid,
-            )
+        .copied()
+        .filter(|&(_, x)| x >= span[0] && x <= span[1])
+        .collect();
+    let crack_speed = (running.len() >= 3)
+        .then(|| {
+            let (t, x): (Vec<f64>, Vec<f64>) = running.into_iter().unzip();
+            crate::sweep::linear_fit(&t, &x).map(|f| f.slope)
         })
-        .map(|x| (x - x_mid).abs())
-        .fold(a, f64::max);
+        .flatten();
+    let (c_rayleigh, c_shear) = plane_stress_wave_speeds(e, 0.25, cfg.density_kg_m3);
     let result = GriffithResult {
         config: cfg.clone(),
         lattice: [nx, nyg, nz],
@@ -392,6 +450,10 @@ pub fn run(
         peak_ratio: peak / sigma_g,
         initiation_ratio: initiation.map(|s| s / sigma_g),
         final_crack_growth: tip / a,
+        crack_speed_m_s: crack_speed,
+        rayleigh_speed_m_s: c_rayleigh,
+        shear_speed_m_s: c_shear,
+        crack_speed_ratio: crack_speed.map(|v| v / c_rayleigh),
         steps: step,
         dt_s: dt,
         wall_s: wall.elapsed().as_secs_f64(),
@@ -413,6 +475,30 @@ mod tests {
             let got = centre_crack_width_factor(l);
             assert!((got - f).abs() < 2e-3, "F({l}) = {got}, Tada {f}");
         }
+    }
+
+    /// Rayleigh's speed against the textbook values: c_R/c_s = 0.9194 for ν = 1/4 in plane
+    /// strain (κ² = 1/3), 0.9553 for an incompressible solid (κ² = 0), and Viktorov's
+    /// (0.87 + 1.12ν)/(1 + ν) in between.
+    #[test]
+    fn rayleigh_speed_matches_the_textbook() {
+        assert!((rayleigh_speed_ratio(1.0 / 3.0) - 0.9194).abs() < 1e-4);
+        assert!((rayleigh_speed_ratio(0.0) - 0.9553).abs() < 1e-4);
+        for nu in [0.1, 0.2, 0.3, 0.4] {
+            let plane_strain_kappa_sq = (1.0 - 2.0 * nu) / (2.0 * (1.0 - nu));
+            let viktorov = (0.87 + 1.12 * nu) / (1.0 + nu);
+            let got = rayleigh_speed_ratio(plane_strain_kappa_sq);
+            assert!(
+                (got - viktorov).abs() < 2e-3,
+                "ν = {nu}: {got} against {viktorov}"
+            );
+        }
+        // Plane stress with ν is plane strain with ν/(1 + ν).
+        let (cr, cs) = plane_stress_wave_speeds(1.8e9, 0.25, 920.0);
+        let nu_eff: f64 = 0.25 / 1.25;
+        let viktorov = (0.87 + 1.12 * nu_eff) / (1.0 + nu_eff);
+        assert!((cr / cs - viktorov).abs() < 2e-3, "{}", cr / cs);
+        assert!((cs - (1.8e9 / (2.5 * 920.0f64)).sqrt()).abs() < 1e-9);
     }
 
     /// σ_c of an infinite plate: sqrt(E G / (π a)).
