@@ -602,6 +602,9 @@ fn griffith(a: &GriffithArgs) -> Result<()> {
             ..Default::default()
         };
         icepd::output::line_plot_png(dir.join("griffith.png"), &plot)?;
+        if !res.crack_tip.is_empty() {
+            plot_crack_tip(dir, &res)?;
+        }
     }
     if a.json {
         println!("{}", serde_json::to_string(&res)?);
@@ -654,5 +657,42 @@ fn griffith(a: &GriffithArgs) -> Result<()> {
         ),
         _ => println!("the crack did not run across the middle of the ligament"),
     }
+    Ok(())
+}
+
+/// `griffith_crack.png`: the crack's half-length over a against the time since it first
+/// advanced, with a line of the Rayleigh speed's slope from where the speed is measured.
+fn plot_crack_tip(dir: &std::path::Path, res: &verify::griffith::GriffithResult) -> Result<()> {
+    let a = res.crack_half_length_m;
+    let t0 = res.crack_tip[0][0];
+    let ms: Vec<f64> = res.crack_tip.iter().map(|p| (p[0] - t0) * 1e3).collect();
+    let rel: Vec<f64> = res.crack_tip.iter().map(|p| p[1] / a).collect();
+    let mut series = vec![icepd::output::Series::new("crack tip", ms.clone(), rel)];
+    // Through the first advance past a + ¼(W/2 − a), the start of the measured span.
+    let start = a + 0.25 * (0.5 * res.width_m - a);
+    if let Some(p) = res.crack_tip.iter().find(|p| p[1] >= start) {
+        let (ts, xs) = ((p[0] - t0) * 1e3, p[1]);
+        let te = ts + (0.5 * res.width_m - xs) / res.rayleigh_speed_m_s * 1e3;
+        series.push(
+            icepd::output::Series::new(
+                format!("Rayleigh speed {:.0} m/s", res.rayleigh_speed_m_s),
+                vec![ts, te],
+                vec![xs / a, 0.5 * res.width_m / a],
+            )
+            .with_colour((0, 0, 0)),
+        );
+    }
+    let plot = icepd::output::LinePlot {
+        title: match res.crack_speed_m_s {
+            Some(v) => format!("Crack tip: {v:.0} m/s across the middle of the ligament"),
+            None => "Crack tip".into(),
+        },
+        x_label: "time since the crack first advanced (ms)".into(),
+        y_label: "crack half-length / a".into(),
+        series,
+        legend: icepd::output::LegendPosition::LowerRight,
+        ..Default::default()
+    };
+    icepd::output::line_plot_png(dir.join("griffith_crack.png"), &plot)?;
     Ok(())
 }

@@ -1259,3 +1259,47 @@ fn verify_griffith_refuses_bad_sizes_naming_the_flag() {
         "{err}"
     );
 }
+
+#[test]
+fn verify_griffith_out_writes_the_history_the_record_and_both_plots() {
+    let d = scratch("griffith-out");
+    let out = d.join("plate");
+    let (code, stdout, err) = icepd(
+        &[
+            "verify",
+            "griffith",
+            "--a-over-horizon",
+            "3",
+            "--layers",
+            "3",
+            "--height-over-width",
+            "1.5",
+            "--ramp-transits",
+            "10",
+            "--threads",
+            "1",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &d,
+    );
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("of the Rayleigh speed"), "{stdout}");
+    let history = std::fs::read_to_string(out.join("griffith.csv")).unwrap();
+    assert!(
+        history.starts_with("t_s,strain,stress_pa,new_broken_bonds,crack_half_length_m\n"),
+        "{history}"
+    );
+    let record: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("griffith.json")).unwrap()).unwrap();
+    let tip = record["crack_tip"].as_array().expect("crack_tip");
+    let a = record["crack_half_length_m"].as_f64().unwrap();
+    // The tip only moves outward, from beyond a.
+    let xs: Vec<f64> = tip.iter().map(|p| p[1].as_f64().unwrap()).collect();
+    assert!(xs.len() > 3 && xs[0] > a, "{xs:?}");
+    assert!(xs.windows(2).all(|w| w[1] > w[0]), "{xs:?}");
+    for png in ["griffith.png", "griffith_crack.png"] {
+        let bytes = std::fs::read(out.join(png)).unwrap();
+        assert!(bytes.starts_with(b"\x89PNG"), "{png}");
+    }
+}

@@ -127,6 +127,8 @@ pub struct GriffithResult {
     pub shear_speed_m_s: f64,
     /// crack_speed / rayleigh_speed.
     pub crack_speed_ratio: Option<f64>,
+    /// The crack tip's advances: [time (s), half-length (m)] at each step the tip moved.
+    pub crack_tip: Vec<[f64; 2]>,
     pub steps: u64,
     pub dt_s: f64,
     pub wall_s: f64,
@@ -360,7 +362,7 @@ pub fn run(
     // The crack tip, from the new broken bonds crossing the crack plane as they break.
     let mut tip = a;
     let mut scanned = first_new;
-    let mut tip_history: Vec<(f64, f64)> = Vec::new();
+    let mut tip_history: Vec<[f64; 2]> = Vec::new();
     let mut step: u64 = 0;
     body.compute_bond_forces();
     loop {
@@ -390,7 +392,7 @@ pub fn run(
         }
         scanned = body.broken_pairs.len();
         if tip > reach_before {
-            tip_history.push((time, tip));
+            tip_history.push([time, tip]);
         }
         if stress > peak {
             peak = stress;
@@ -419,7 +421,7 @@ pub fn run(
     let span = [a + 0.25 * ligament, a + 0.75 * ligament];
     let running: Vec<(f64, f64)> = tip_history
         .iter()
-        .copied()
+        .map(|p| (p[0], p[1]))
         .filter(|&(_, x)| x >= span[0] && x <= span[1])
         .collect();
     let crack_speed = (running.len() >= 3)
@@ -454,6 +456,7 @@ pub fn run(
         rayleigh_speed_m_s: c_rayleigh,
         shear_speed_m_s: c_shear,
         crack_speed_ratio: crack_speed.map(|v| v / c_rayleigh),
+        crack_tip: tip_history,
         steps: step,
         dt_s: dt,
         wall_s: wall.elapsed().as_secs_f64(),
