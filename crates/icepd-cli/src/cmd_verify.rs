@@ -665,9 +665,18 @@ fn griffith(a: &GriffithArgs) -> Result<()> {
 fn plot_crack_tip(dir: &std::path::Path, res: &verify::griffith::GriffithResult) -> Result<()> {
     let a = res.crack_half_length_m;
     let t0 = res.crack_tip[0][0];
-    let ms: Vec<f64> = res.crack_tip.iter().map(|p| (p[0] - t0) * 1e3).collect();
-    let rel: Vec<f64> = res.crack_tip.iter().map(|p| p[1] / a).collect();
-    let mut series = vec![icepd::output::Series::new("crack tip", ms.clone(), rel)];
+    // A staircase: the tip holds its place between advances, then jumps.
+    let (mut ms, mut rel) = (Vec::new(), Vec::new());
+    for (k, p) in res.crack_tip.iter().enumerate() {
+        let t = (p[0] - t0) * 1e3;
+        if k > 0 {
+            ms.push(t);
+            rel.push(res.crack_tip[k - 1][1] / a);
+        }
+        ms.push(t);
+        rel.push(p[1] / a);
+    }
+    let mut series = vec![icepd::output::Series::new("crack tip", ms, rel)];
     // Through the first advance past a + ¼(W/2 − a), the start of the measured span.
     let start = a + 0.25 * (0.5 * res.width_m - a);
     if let Some(p) = res.crack_tip.iter().find(|p| p[1] >= start) {
