@@ -21,6 +21,9 @@
 //! are broken at the start. A grip of `reach` rows at each y end moves at ± ε̇ H/2; every
 //! particle starts with the velocity of that uniform strain rate, so the loading sends no wave.
 //! The load is the bond force on the grips; the remote stress that force over W × thickness.
+//!
+//! Once the crack runs, its speed is checked against the limit of a mode I crack, the Rayleigh
+//! wave speed (`rayleigh_speed_ratio`; bond-based PD in 3-D has ν = 1/4).
 
 use crate::bonds::{PdBody, SurfaceCorrection};
 use crate::integrator::{self, Boundary, BoundaryGroups};
@@ -383,7 +386,7 @@ pub fn run(
             let m: Vec<f64> = (0..3).map(|k| 0.5 * (p[k] + q[k])).collect();
             first_break = Some([(m[0] - x_mid).abs() - a, m[1] - y_mid, m[2]]);
         }
-        let reach_before = tip;
+        let tip_before = tip;
         for &(i, j) in &body.broken_pairs[scanned..] {
             let (p, q) = (lattice.position(i as usize), lattice.position(j as usize));
             if let Some(x) = crossing_x(p, q, y_mid) {
@@ -391,7 +394,7 @@ pub fn run(
             }
         }
         scanned = body.broken_pairs.len();
-        if tip > reach_before {
+        if tip > tip_before {
             tip_history.push([time, tip]);
         }
         if stress > peak {
@@ -430,6 +433,7 @@ pub fn run(
             crate::sweep::linear_fit(&t, &x).map(|f| f.slope)
         })
         .flatten();
+    // Bond-based peridynamics in 3-D has Poisson's ratio 1/4 whatever the micro-modulus.
     let (c_rayleigh, c_shear) = plane_stress_wave_speeds(e, 0.25, cfg.density_kg_m3);
     let result = GriffithResult {
         config: cfg.clone(),
