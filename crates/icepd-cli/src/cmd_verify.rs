@@ -67,9 +67,13 @@ pub struct GriffithArgs {
     /// Loading time to Griffith's remote strain, in wave transits of the height
     #[arg(long, default_value_t = 20.0, allow_negative_numbers = true)]
     pub ramp_transits: f64,
-    /// Write the load history (griffith.csv, griffith.png) and the result (griffith.json) here
+    /// Write the load history (griffith.csv, griffith.png), the crack tip (griffith_crack.png)
+    /// and the result (griffith.json) here
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Replace the results of an earlier `verify griffith` in --out
+    #[arg(long)]
+    pub overwrite: bool,
     /// Print exactly one JSON object instead of the text
     #[arg(long)]
     pub json: bool,
@@ -541,7 +545,11 @@ fn griffith(a: &GriffithArgs) -> Result<()> {
     // The message names the config field; the flag is the same name in kebab case.
     cfg.validate().map_err(|e| input_error(as_flags(&e)))?;
     if let Some(dir) = &a.out {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        crate::prepare_out_dir(
+            dir,
+            icepd::output::folder::ResultKind::Griffith,
+            a.overwrite,
+        )?;
     }
     let (res, history) = verify::griffith::run(&cfg, |p| {
         tracing::info!(

@@ -1303,3 +1303,53 @@ fn verify_griffith_out_writes_the_history_the_record_and_both_plots() {
         assert!(bytes.starts_with(b"\x89PNG"), "{png}");
     }
 }
+
+/// Regression: `verify griffith --out` created its folder without the shared guard, so it
+/// replaced an earlier plate's results silently and wrote into other commands' folders.
+#[test]
+fn verify_griffith_never_overwrites_results_without_the_flag() {
+    let d = scratch("griffith-guard");
+    let out = d.join("plate");
+    let plate = |extra: &[&str]| {
+        let mut args = vec![
+            "verify",
+            "griffith",
+            "--a-over-horizon",
+            "3",
+            "--layers",
+            "3",
+            "--height-over-width",
+            "1.5",
+            "--ramp-transits",
+            "10",
+            "--threads",
+            "1",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        icepd(&args, &d)
+    };
+    let (code, _, err) = plate(&[]);
+    assert_eq!(code, 0, "{err}");
+    let record = out.join("griffith.json");
+    std::fs::write(&record, "earlier").unwrap();
+    let (code, _, err) = plate(&[]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("griffith.json") && err.contains("--overwrite"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read_to_string(&record).unwrap(), "earlier");
+    let (code, _, err) = plate(&["--overwrite"]);
+    assert_eq!(code, 0, "{err}");
+    assert_ne!(std::fs::read_to_string(&record).unwrap(), "earlier");
+    // Another command's folder is refused, --overwrite or not.
+    std::fs::remove_dir_all(&out).unwrap();
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("summary.json"), "{}").unwrap();
+    let (code, _, err) = plate(&["--overwrite"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("icepd run"), "{err}");
+    assert!(!record.exists());
+}

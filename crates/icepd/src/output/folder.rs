@@ -1,6 +1,7 @@
 //! Which command's results an output folder holds, so that no command writes into another's.
 //!
-//! Every command that writes a folder (`icepd run`, `specimen`, `convergence`, `sweep`) claims
+//! Every command that writes a folder (`icepd run`, `specimen`, `convergence`, `sweep`,
+//! `verify griffith`) claims
 //! it first with [`claim`]: a folder holding another command's results is refused whatever the
 //! flags (their files would mix), one holding the same command's results only where that
 //! command allows it (`--overwrite`, or a sweep continuing its cases).
@@ -13,6 +14,7 @@ pub enum ResultKind {
     Specimen,
     Convergence,
     Sweep,
+    Griffith,
 }
 
 impl ResultKind {
@@ -23,13 +25,14 @@ impl ResultKind {
             ResultKind::Specimen => "icepd specimen",
             ResultKind::Convergence => "icepd convergence",
             ResultKind::Sweep => "icepd sweep",
+            ResultKind::Griffith => "icepd verify griffith",
         }
     }
 }
 
 /// Files (and the sweep's `cases` folder) that mark a folder's results, checked in this order:
 /// a specimen also writes `summary.json`, so its own marker comes before the run's.
-const MARKERS: [(&str, ResultKind); 12] = [
+const MARKERS: [(&str, ResultKind); 13] = [
     ("sweep.toml", ResultKind::Sweep),
     ("sweep.csv", ResultKind::Sweep),
     ("sweep.md", ResultKind::Sweep),
@@ -37,6 +40,7 @@ const MARKERS: [(&str, ResultKind); 12] = [
     ("convergence.csv", ResultKind::Convergence),
     ("convergence.md", ResultKind::Convergence),
     ("force_displacement.csv", ResultKind::Specimen),
+    ("griffith.json", ResultKind::Griffith),
     ("run.json", ResultKind::Run),
     (crate::sim::CHECKPOINT_FILE, ResultKind::Run),
     ("ice_load.csv", ResultKind::Run),
