@@ -29,8 +29,10 @@ pub const MAGIC: [u8; 8] = *b"ICEPDCKP";
 /// Version of the payload layout; bumped whenever what is written changes. Version 2 appends
 /// the energy of the bonds broken so far (one f64) to version 1's payload; version 3 the
 /// energy drag, damping, crushing, hull friction and the rebound limit dissipated (five f64);
-/// version 4 the structure's work on the fixed edges' held particles (one f64).
-pub const VERSION: u32 = 5;
+/// version 4 the structure's work on the fixed edges' held particles (one f64); version 5 the
+/// added mass shed (one f64); version 6 the hull panels' maxima since the last load row (a
+/// count, then side, pressure, force and area per panel size).
+pub const VERSION: u32 = 6;
 /// The oldest version this build still reads (a version-1 checkpoint resumes with the broken
 /// bonds' energy unknown, versions 1 to 3 with the dissipated energy unknown).
 pub const OLDEST_READABLE: u32 = 1;

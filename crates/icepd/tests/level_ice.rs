@@ -319,6 +319,65 @@ fn fixed_edge_clearance_is_the_cylinders_distance_from_the_held_particles() {
     assert!(sim.resolved().fixed_edge_clearance.is_empty());
 }
 
+/// `hull_panels.csv` reads the panels at every step, not only at the rows: with a row every 7
+/// steps, each row holds per size the most loaded panel of its 7 steps, those a row every
+/// step writes one by one, and the summary's maxima are the same either way (the physics does
+/// not depend on how often rows are written: the loads are the same to the bit).
+#[test]
+fn hull_panel_rows_hold_the_most_loaded_panel_since_the_previous_row() {
+    let every = |n: usize| {
+        let toml = cylinder_scenario(2.0, 0.3, 0.05).replace(
+            "[run]",
+            &format!("[run]\nload_every = {n}\npanel_sides_m = [0.5, 1.0]"),
+        );
+        let s = Scenario::from_toml(&toml).unwrap();
+        let dir = tempdir();
+        let summary = icepd::sim::run(&s, &dir, |_| {}).unwrap();
+        let rows: Vec<Vec<f64>> = std::fs::read_to_string(dir.join("hull_panels.csv"))
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(|c| c.parse().unwrap()).collect())
+            .collect();
+        (summary, rows)
+    };
+    let (s1, each) = every(1);
+    let (s7, rows) = every(7);
+    assert_eq!(s1.steps, s7.steps);
+    assert_eq!(s1.max_resistance_n, s7.max_resistance_n);
+    assert_eq!(rows.len(), each.len().div_ceil(7));
+    let mut differs = 0;
+    for (r, span) in rows.iter().zip(each.chunks(7)) {
+        assert_eq!(
+            r[0],
+            span.last().unwrap()[0],
+            "the row is written at the span's end"
+        );
+        for k in 0..2 {
+            let at = 1 + 3 * k;
+            // The first step of the span with the largest pressure, whole.
+            let best = span
+                .iter()
+                .fold(&span[0], |b, x| if x[at] > b[at] { x } else { b });
+            assert_eq!(&r[at..at + 3], &best[at..at + 3], "t = {}, size {k}", r[0]);
+            if best[at] != span.last().unwrap()[at] {
+                differs += 1;
+            }
+        }
+    }
+    // Sampling at the rows alone would have missed those peaks.
+    println!(
+        "{} rows; in {differs} (row, size) the span's peak is not at its last step",
+        rows.len()
+    );
+    assert!(differs > 10, "{differs}");
+    for (a, b) in s1.max_panel_pressures.iter().zip(&s7.max_panel_pressures) {
+        assert_eq!(a.pressure_pa, b.pressure_pa, "{a:?} {b:?}");
+        assert_eq!(a.force_n, b.force_n);
+        assert!(b.t_s >= a.t_s && b.t_s - a.t_s < 7.0 * s1.dt_s * (1.0 + 1e-9));
+    }
+}
+
 /// `hull_panels.csv` (`analysis::panels`): with a load row every step, a panel large enough to
 /// hold the whole structure carries the step's whole ice load (the contact forces it reads
 /// are the ones Eq. 11 sums), the small panels no more than it, and the summary's maxima are

@@ -358,8 +358,10 @@ fn run_record_and_resolved_scenario_are_written() {
 }
 
 /// Checkpoints of the older formats resume: format 1 (no fracture tally), 2 (no dissipation
-/// tallies), 3 (no fixed edges' tally) and 4 (no added mass shed) give the same loads, with
-/// what they did not carry reported unknown (format 4's shed is 0: it had no added mass).
+/// tallies), 3 (no fixed edges' tally), 4 (no added mass shed) and 5 (no hull panels' maxima
+/// since the last row) give the same loads, with what they did not carry reported unknown
+/// (format 4's shed is 0: it had no added mass). The panel row of the span resumed in holds
+/// only the steps after the resume, so it is at most the uninterrupted run's.
 #[test]
 fn older_checkpoints_resume_with_what_they_lacked_unknown() {
     let s = scenario("");
@@ -376,14 +378,27 @@ fn older_checkpoints_resume_with_what_they_lacked_unknown() {
         "{:?}",
         full.energy
     );
-    // Format 5 appends the added mass shed to format 4, which appends the fixed edges' tally
-    // to format 3, which appends the five dissipation tallies to format 2, which appends the
-    // fracture tally to format 1: each older payload is the current one without its tail.
-    for (version, tail) in [(1u32, 8 * 8), (2, 7 * 8), (3, 2 * 8), (4, 8)] {
+    // Format 6 appends the hull panels' maxima (a count, then 4 f64 per panel size) to
+    // format 5, which appends the added mass shed to format 4, which appends the fixed edges'
+    // tally to format 3, which appends the five dissipation tallies to format 2, which appends
+    // the fracture tally to format 1: each older payload is the current one without its tail.
+    let header = String::from_utf8(read(&whole.join("hull_panels.csv"))).unwrap();
+    let sides = header.lines().next().unwrap().matches("p_").count();
+    assert!(sides >= 1, "{header}");
+    let panels = 8 + 32 * sides;
+    let panel_rows = |d: &Path| csv_rows(&d.join("hull_panels.csv")).1;
+    for (version, tail) in [(1u32, 8 * 8), (2, 7 * 8), (3, 2 * 8), (4, 8), (5, 0)] {
+        let tail = tail + panels;
         let dir = tempdir(&format!("v{version}-parts"));
         run_until(&s, &dir, Some(120), false);
         let ckpt = dir.join(CHECKPOINT_FILE);
         let bytes = read(&ckpt);
+        assert_eq!(checkpoint::verify(&ckpt).unwrap().version, 6);
+        // The dropped panel section starts with its count of sizes.
+        assert_eq!(
+            bytes[bytes.len() - panels..][..8],
+            (sides as u64).to_le_bytes()
+        );
         let head = 8 + 4 + 4 + 8 + 8 + 4;
         let payload = &bytes[head..bytes.len() - tail];
         let mut old = bytes[..head].to_vec();
@@ -397,12 +412,24 @@ fn older_checkpoints_resume_with_what_they_lacked_unknown() {
             panic!("the format-{version} checkpoint resumes");
         };
         assert!(read(&whole.join("ice_load.csv")) == read(&dir.join("ice_load.csv")));
+        // Step 120 is 1 step into a span of 7 (`load_every`): only that span's row may differ.
+        let (a, b) = (panel_rows(&whole), panel_rows(&dir));
+        assert_eq!(a.len(), b.len());
+        let mut differ = 0;
+        for (x, y) in a.iter().zip(&b) {
+            assert_eq!(x[0], y[0]);
+            for k in 0..sides {
+                assert!(y[1 + 3 * k] <= x[1 + 3 * k], "t = {}: {y:?} > {x:?}", x[0]);
+            }
+            differ += usize::from(x != y);
+        }
+        assert!(differ <= 1, "format {version}: {differ} panel rows differ");
         if version == 1 {
             assert_eq!(resumed.energy.fracture_j, None);
         } else {
             assert_eq!(resumed.energy.fracture_j, full.energy.fracture_j);
         }
-        if version == 4 {
+        if version >= 4 {
             // Format 4 came before the added mass: nothing was shed, the rest is known.
             assert_eq!(resumed.energy.dissipated, full.energy.dissipated);
             assert_eq!(resumed.energy.remainder_j, full.energy.remainder_j);

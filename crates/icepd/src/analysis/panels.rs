@@ -133,6 +133,22 @@ impl HullPanels {
     }
 }
 
+/// Keeps in `peak`, per panel size, the more loaded of its panel and that of `now` (the same
+/// sizes in the same order): the most loaded panel over a span of steps. An empty `peak` (a
+/// span just begun) takes `now` whole; a tie keeps the earlier panel.
+pub fn keep_most_loaded(peak: &mut Vec<PanelLoad>, now: &[PanelLoad]) {
+    if peak.len() != now.len() {
+        peak.clear();
+        peak.extend_from_slice(now);
+        return;
+    }
+    for (p, n) in peak.iter_mut().zip(now) {
+        if n.pressure_pa > p.pressure_pa {
+            *p = *n;
+        }
+    }
+}
+
 /// The default panel sides (m), of those at least `min_side` (two lattice spacings).
 pub fn default_sides(min_side: f64) -> Vec<f64> {
     [0.5, 1.0, 2.0, 4.0]
@@ -322,5 +338,28 @@ mod tests {
                 .sizes,
             2
         );
+    }
+
+    /// Over a span of steps each size keeps its own most loaded panel, whole (pressure, force
+    /// and area together), whichever step it came from.
+    #[test]
+    fn the_most_loaded_panel_of_a_span_is_kept_per_size() {
+        let load = |side_m, pressure_pa, area_m2| PanelLoad {
+            side_m,
+            pressure_pa,
+            force_n: pressure_pa * side_m * side_m,
+            area_m2,
+        };
+        let mut peak = Vec::new();
+        keep_most_loaded(&mut peak, &[load(0.5, 2e6, 0.2), load(1.0, 1e6, 0.9)]);
+        assert_eq!(peak, [load(0.5, 2e6, 0.2), load(1.0, 1e6, 0.9)]);
+        keep_most_loaded(&mut peak, &[load(0.5, 1e6, 0.25), load(1.0, 3e6, 1.0)]);
+        assert_eq!(peak, [load(0.5, 2e6, 0.2), load(1.0, 3e6, 1.0)]);
+        // A tie keeps the earlier panel; a step without contact changes nothing.
+        keep_most_loaded(&mut peak, &[load(0.5, 2e6, 0.1), load(1.0, 0.0, 0.0)]);
+        assert_eq!(peak, [load(0.5, 2e6, 0.2), load(1.0, 3e6, 1.0)]);
+        peak.clear();
+        keep_most_loaded(&mut peak, &[load(0.5, 0.0, 0.0)]);
+        assert_eq!(peak, [load(0.5, 0.0, 0.0)]);
     }
 }

@@ -75,7 +75,8 @@ pub struct Simulation {
     pub dissipated: Dissipated,
     /// The hull panels of `hull_panels.csv` (`run.panel_sides_m`, `analysis::panels`).
     pub panels: HullPanels,
-    /// Set before a step to have that step's contact forces read into `panel_loads`.
+    /// Whether a step reads its contact forces into `panel_loads`: on from `new`, since a run
+    /// reads the panels at every step (so the benchmarks time what a run does).
     pub record_panels: bool,
     /// The most loaded panel of each size at the last step with `record_panels`.
     pub panel_loads: Vec<PanelLoad>,
@@ -475,7 +476,7 @@ impl Simulation {
             fracture_j: 0.0,
             dissipated: Dissipated::default(),
             panels,
-            record_panels: false,
+            record_panels: true,
             panel_loads: Vec::new(),
         })
     }

@@ -30,6 +30,8 @@ pub(super) struct LoopState {
     pub(super) fragment_rows: u64,
     pub(super) pvd_ice: Vec<(f64, String)>,
     pub(super) pvd_structure: Vec<(f64, String)>,
+    /// Per panel size, the most loaded hull panel since the last CSV row (empty at a row).
+    pub(super) panel_peak: Vec<crate::analysis::panels::PanelLoad>,
 }
 
 impl LoopState {
@@ -56,6 +58,7 @@ impl LoopState {
             fragment_rows: 0,
             pvd_ice: Vec::new(),
             pvd_structure: Vec::new(),
+            panel_peak: Vec::new(),
         }
     }
 
@@ -135,6 +138,8 @@ impl LoopState {
             fragment_rows,
             pvd_ice,
             pvd_structure,
+            // Written after the rest of the payload (format 6), read by `read_checkpoint`.
+            panel_peak: Vec::new(),
         })
     }
 }
@@ -174,6 +179,13 @@ pub(super) fn write_checkpoint(
         let mut d = sim.dissipated;
         for v in d.fields_mut() {
             e.f64(*v)?;
+        }
+        // Format 6: the hull panels' maxima since the last row.
+        e.u64(st.panel_peak.len() as u64)?;
+        for p in &st.panel_peak {
+            for v in [p.side_m, p.pressure_pa, p.force_n, p.area_m2] {
+                e.f64(v)?;
+            }
         }
         Ok(())
     })?;
@@ -268,7 +280,7 @@ pub(super) fn read_checkpoint(dir: &Path, sim: &mut Simulation) -> Result<LoopSt
             w.reset();
         }
         sim.ice_contact.read_state(d)?;
-        let st = LoopState::read(d)?;
+        let mut st = LoopState::read(d)?;
         sim.fracture_j = if header.version >= 2 {
             d.f64()?
         } else {
@@ -287,6 +299,26 @@ pub(super) fn read_checkpoint(dir: &Path, sim: &mut Simulation) -> Result<LoopSt
         if header.version == 4 {
             // Format 4 came before the added mass, so nothing was shed.
             sim.dissipated.added_mass_shed_j = 0.0;
+        }
+        // Before format 6 the panels were read at the rows only: the span resumed in starts
+        // empty, and its row holds the most loaded panel of the steps after the resume.
+        if header.version >= 6 {
+            let n = d.u64()?;
+            if n > 64 {
+                return Err(CheckpointError::Corrupt(format!("{n} hull panel sizes")));
+            }
+            for _ in 0..n {
+                let mut v = [0.0; 4];
+                for x in &mut v {
+                    *x = d.f64()?;
+                }
+                st.panel_peak.push(PanelLoad {
+                    side_m: v[0],
+                    pressure_pa: v[1],
+                    force_n: v[2],
+                    area_m2: v[3],
+                });
+            }
         }
         Ok(st)
     })?;

@@ -64,8 +64,9 @@ pub struct RunSummary {
     pub timings: StepTimings,
     /// Where the structure's work on the ice went, at the end of the run (J).
     pub energy: EnergyBudget,
-    /// Per hull panel size, the most loaded panel of the run (`hull_panels.csv`, sampled every
-    /// `run.load_every` steps; `analysis::panels`).
+    /// Per hull panel size, the most loaded panel of the run (read at every step; its time is
+    /// that of the `hull_panels.csv` row holding it, at most `run.load_every` steps later;
+    /// `analysis::panels`).
     pub max_panel_pressures: Vec<PanelMax>,
     /// A power law p = C·Aᵏ through `max_panel_pressures` against the panel area a²
     /// (`analysis::panels::PressureAreaFit`); null with fewer than two sizes in contact.
@@ -696,9 +697,8 @@ pub fn run_with(
             }
             // The step's last half kick waits for the next step's first pass unless
             // something below reads the velocities (`finish_kick`).
-            // The hull panels are read at the steps that write a load row.
-            let next = sim.step + 1;
-            sim.record_panels = next % run.load_every as u64 == 0 || next == steps;
+            // The hull panels are read at every step (`record_panels`), so that no peak
+            // falls between two rows.
             let f = sim.step_deferring_kick();
             if !(f[0].is_finite() && f[1].is_finite() && f[2].is_finite()) {
                 sim.finish_kick();
@@ -713,6 +713,7 @@ pub fn run_with(
             if st.first_contact.is_none() && (f[0] != 0.0 || f[1] != 0.0 || f[2] != 0.0) {
                 st.first_contact = Some(sim.time);
             }
+            analysis::panels::keep_most_loaded(&mut st.panel_peak, &sim.panel_loads);
             st.max_res = st.max_res.max(-f[0]);
             st.max_vert = st.max_vert.max(f[2]);
             for k in 0..3 {
@@ -741,10 +742,11 @@ pub fn run_with(
                     sim.ice.bonds_broken() as f64,
                 ])?;
                 let mut row = vec![sim.time];
-                for l in &sim.panel_loads {
+                for l in &st.panel_peak {
                     row.extend([l.pressure_pa, l.force_n, l.area_m2]);
                 }
                 panel_csv.write_row(&row)?;
+                st.panel_peak.clear();
                 st.ts.push(sim.time);
                 st.fx.push(m[0]);
                 st.fy.push(m[1]);
