@@ -12,7 +12,10 @@
 //! - `ship/contact_full_model`: the contact of `icepd-5.1-level-ice.toml` (crushing cap,
 //!   friction) at the same place;
 //! - `water/forces_with_drag`: gravity, Eq. 9's buoyancy and the quadratic drag on the plate's
-//!   192,000 particles, every one moving and exposed (the drag's worst case).
+//!   192,000 particles, every one moving and exposed (the drag's worst case);
+//! - `panels/loads_{500,2000,8000}`: the most loaded hull panel of each default size (0.5, 1,
+//!   2, 4 m) for that many ice particles in contact over a 20 × 6 m stretch of a 40 × 8 m
+//!   hull wall (surface points every 6.25 cm), what a run does at every step.
 //!
 //!     cargo bench -p icepd --bench kernels
 //!
@@ -148,5 +151,43 @@ fn water(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, plate, ship, water);
+/// Hull panels read from `n` contact forces spread over a hull wall (`analysis::panels`).
+fn panels(c: &mut Criterion) {
+    use glam::DVec3;
+    use icepd::analysis::panels::{default_sides, HullPanels};
+    let s = 0.0625;
+    let wall: Vec<DVec3> = (0..640)
+        .flat_map(|i| (0..128).map(move |k| DVec3::new(0.0, i as f64 * s, k as f64 * s - 4.0)))
+        .collect();
+    let hull = HullPanels::new(&wall, s * s, &default_sides(0.25));
+    // A fixed pseudo-random sequence (no RNG crate needed): positions and forces.
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut g = c.benchmark_group("panels");
+    g.sample_size(20).measurement_time(Duration::from_secs(3));
+    for n in [500, 2000, 8000] {
+        let contacts: Vec<(DVec3, DVec3)> = (0..n)
+            .map(|_| {
+                let p = DVec3::new(
+                    0.01 + 0.1 * next(),
+                    10.0 + 20.0 * next(),
+                    3.0 * next() - 3.0,
+                );
+                let f = DVec3::new(-1e4 * next(), 2e3 * (next() - 0.5), 3e3 * next());
+                (p, f)
+            })
+            .collect();
+        g.bench_function(format!("loads_{n}"), |b| {
+            b.iter(|| black_box(hull.loads(&contacts)))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, plate, ship, water, panels);
 criterion_main!(benches);

@@ -14,6 +14,7 @@
 //! favour the grazing panels.
 
 use glam::DVec3;
+use rayon::prelude::*;
 use std::collections::HashMap;
 
 /// The largest panel pressure of one size at one time.
@@ -84,53 +85,145 @@ impl HullPanels {
 
     /// The most loaded panel of each size for the contact forces `contacts`: (position in the
     /// structure's frame, force on the structure in N), in any order.
+    /// The sizes are independent and run in parallel.
     pub fn loads(&self, contacts: &[(DVec3, DVec3)]) -> Vec<PanelLoad> {
         self.grids
-            .iter()
-            .map(|g| {
-                let mut force: HashMap<[i64; 3], DVec3> = HashMap::new();
-                for &(p, f) in contacts {
-                    *force.entry(g.cell_of(p)).or_insert(DVec3::ZERO) += f;
-                }
-                let mut best = PanelLoad {
-                    side_m: g.side,
-                    ..PanelLoad::default()
-                };
-                let nominal = g.side * g.side;
-                // Every panel holding a loaded cell: lower corners c − {0, 1}³.
-                let mut corners: Vec<[i64; 3]> = force
-                    .keys()
-                    .flat_map(|c| {
-                        (0..8)
-                            .map(move |m| [c[0] - (m & 1), c[1] - ((m >> 1) & 1), c[2] - (m >> 2)])
-                    })
-                    .collect();
-                // A fixed order, so ties resolve the same way on every run.
-                corners.sort_unstable();
-                corners.dedup();
-                for w in corners {
-                    let (mut f, mut area) = (DVec3::ZERO, 0.0);
-                    for m in 0..8 {
-                        let c = [w[0] + (m & 1), w[1] + ((m >> 1) & 1), w[2] + (m >> 2)];
-                        if let Some(v) = force.get(&c) {
-                            f += *v;
-                        }
-                        area += g.area.get(&c).copied().unwrap_or(0.0);
-                    }
-                    let p = f.length() / nominal;
-                    if p > best.pressure_pa {
-                        best = PanelLoad {
-                            side_m: g.side,
-                            pressure_pa: p,
-                            force_n: f.length(),
-                            area_m2: area,
-                        };
-                    }
-                }
-                best
-            })
+            .par_iter()
+            .map(|g| g.most_loaded(contacts))
             .collect()
     }
+}
+
+/// Offset of the `m`-th cell (0..8) of a panel from its lower corner cell.
+fn panel_cell(m: i64) -> [i64; 3] {
+    [m & 1, (m >> 1) & 1, m >> 2]
+}
+
+impl SizeGrid {
+    /// The most loaded panel of this size. Sorting rather than hashing (a run reads the panels
+    /// at every step): the contacts grouped by cell, then each loaded cell listed under the
+    /// 8 panels holding it. The sums run in a fixed order — a cell's forces in the order of
+    /// `contacts`, a panel's cells in the order of [`panel_cell`] — and ties go to the lowest
+    /// corner, so the result does not depend on hashing or threads.
+    fn most_loaded(&self, contacts: &[(DVec3, DVec3)]) -> PanelLoad {
+        let mut best = PanelLoad {
+            side_m: self.side,
+            ..PanelLoad::default()
+        };
+        let mut by_cell: Vec<([i64; 3], DVec3)> = contacts
+            .iter()
+            .map(|&(p, f)| (self.cell_of(p), f))
+            .collect();
+        // Stable: each cell's forces stay in the order of `contacts`.
+        by_cell.sort_by_key(|e| e.0);
+        let mut cells: Vec<([i64; 3], DVec3)> = Vec::new();
+        for (c, f) in by_cell {
+            match cells.last_mut() {
+                Some((last, sum)) if *last == c => *sum += f,
+                _ => cells.push((c, DVec3::ZERO + f)),
+            }
+        }
+        let nominal = self.side * self.side;
+        let found = match PackedCells::new(&cells) {
+            // The usual case: cells packed into one integer, in the same order.
+            Some(packed) => {
+                let keys: Vec<(u64, DVec3)> =
+                    cells.iter().map(|&(c, f)| (packed.key(c), f)).collect();
+                most_loaded_corner(&keys, nominal, |k, o| k - PackedCells::offset(o))
+                    .map(|(w, f)| (packed.cell(w), f))
+            }
+            None => most_loaded_corner(&cells, nominal, |c, o| {
+                [c[0] - o[0], c[1] - o[1], c[2] - o[2]]
+            }),
+        };
+        if let Some((w, f)) = found {
+            best.pressure_pa = f.length() / nominal;
+            best.force_n = f.length();
+            best.area_m2 = (0..8)
+                .map(|m| {
+                    let o = panel_cell(m);
+                    let c = [w[0] + o[0], w[1] + o[1], w[2] + o[2]];
+                    self.area.get(&c).copied().unwrap_or(0.0)
+                })
+                .fold(0.0, |a, x| a + x);
+        }
+        best
+    }
+}
+
+/// Cells packed 21 bits per axis into a u64, relative to one below the lowest loaded cell (so
+/// that every panel corner c − (0 or 1) is a field-wise subtraction without borrow); the
+/// order of the keys is the order of the cells.
+struct PackedCells {
+    lo: [i64; 3],
+}
+
+impl PackedCells {
+    const BITS: u32 = 21;
+
+    /// None if the loaded cells span more than 2²¹ − 2 cells on an axis.
+    fn new(cells: &[([i64; 3], DVec3)]) -> Option<PackedCells> {
+        let mut lo = [i64::MAX; 3];
+        let mut hi = [i64::MIN; 3];
+        for (c, _) in cells {
+            for k in 0..3 {
+                lo[k] = lo[k].min(c[k]);
+                hi[k] = hi[k].max(c[k]);
+            }
+        }
+        let fits = (0..3).all(|k| (hi[k] as i128) - (lo[k] as i128) + 2 < 1i128 << Self::BITS);
+        (!cells.is_empty() && fits).then(|| PackedCells {
+            lo: [lo[0] - 1, lo[1] - 1, lo[2] - 1],
+        })
+    }
+
+    fn key(&self, c: [i64; 3]) -> u64 {
+        let f = |k: usize| (c[k] - self.lo[k]) as u64;
+        (f(0) << (2 * Self::BITS)) | (f(1) << Self::BITS) | f(2)
+    }
+
+    fn offset(o: [i64; 3]) -> u64 {
+        ((o[0] as u64) << (2 * Self::BITS)) | ((o[1] as u64) << Self::BITS) | o[2] as u64
+    }
+
+    fn cell(&self, key: u64) -> [i64; 3] {
+        let mask = (1u64 << Self::BITS) - 1;
+        let f = |shift: u32, k: usize| ((key >> shift) & mask) as i64 + self.lo[k];
+        [f(2 * Self::BITS, 0), f(Self::BITS, 1), f(0, 2)]
+    }
+}
+
+/// The lower corner and force of the most loaded panel over the loaded `cells` (sorted by
+/// key, each with its force), `corner(c, o)` the corner of which cell c is the cell at offset
+/// o; None if no panel carries a load. Each panel's cells are summed in the order of
+/// [`panel_cell`]; a tie goes to the lowest corner.
+fn most_loaded_corner<K: Ord + Copy>(
+    cells: &[(K, DVec3)],
+    nominal: f64,
+    corner: impl Fn(K, [i64; 3]) -> K,
+) -> Option<(K, DVec3)> {
+    let mut entries: Vec<(K, u8, u32)> = Vec::with_capacity(8 * cells.len());
+    for (k, &(c, _)) in cells.iter().enumerate() {
+        for m in 0..8 {
+            entries.push((corner(c, panel_cell(m as i64)), m, k as u32));
+        }
+    }
+    // (corner, m) is unique, so an unstable sort gives one order.
+    entries.sort_unstable_by_key(|e| (e.0, e.1));
+    let mut best: Option<(K, DVec3)> = None;
+    let mut best_p = 0.0;
+    for panel in entries.chunk_by(|a, b| a.0 == b.0) {
+        let mut f = DVec3::ZERO;
+        for &(_, _, k) in panel {
+            f += cells[k as usize].1;
+        }
+        let p = f.length() / nominal;
+        if p > best_p {
+            best_p = p;
+            best = Some((panel[0].0, f));
+        }
+    }
+    best
 }
 
 /// Keeps in `peak`, per panel size, the more loaded of its panel and that of `now` (the same
@@ -361,5 +454,100 @@ mod tests {
         peak.clear();
         keep_most_loaded(&mut peak, &[load(0.5, 0.0, 0.0)]);
         assert_eq!(peak, [load(0.5, 0.0, 0.0)]);
+    }
+
+    /// The panel search as first written (session 26): a hash map of cell forces, every
+    /// candidate panel's 8 cells looked up, corners in ascending order.
+    fn loads_by_hashing(g: &SizeGrid, contacts: &[(DVec3, DVec3)]) -> PanelLoad {
+        let mut force: HashMap<[i64; 3], DVec3> = HashMap::new();
+        for &(p, f) in contacts {
+            *force.entry(g.cell_of(p)).or_insert(DVec3::ZERO) += f;
+        }
+        let mut best = PanelLoad {
+            side_m: g.side,
+            ..PanelLoad::default()
+        };
+        let mut corners: Vec<[i64; 3]> = force
+            .keys()
+            .flat_map(|c| {
+                (0..8).map(move |m| [c[0] - (m & 1), c[1] - ((m >> 1) & 1), c[2] - (m >> 2)])
+            })
+            .collect();
+        corners.sort_unstable();
+        corners.dedup();
+        for w in corners {
+            let (mut f, mut area) = (DVec3::ZERO, 0.0);
+            for m in 0..8 {
+                let c = [w[0] + (m & 1), w[1] + ((m >> 1) & 1), w[2] + (m >> 2)];
+                if let Some(v) = force.get(&c) {
+                    f += *v;
+                }
+                area += g.area.get(&c).copied().unwrap_or(0.0);
+            }
+            let p = f.length() / (g.side * g.side);
+            if p > best.pressure_pa {
+                best = PanelLoad {
+                    side_m: g.side,
+                    pressure_pa: p,
+                    force_n: f.length(),
+                    area_m2: area,
+                };
+            }
+        }
+        best
+    }
+
+    /// The sorted search gives the hashed one's panels to the bit: random contact sets on a
+    /// wall (ties included: equal forces on a regular pattern), and contacts too far apart to
+    /// pack (the unpacked path).
+    #[test]
+    fn sorting_finds_the_same_panels_as_hashing() {
+        let s = 0.05;
+        let pts = wall(s, 4.0);
+        let hull = HullPanels::new(&pts, s * s, &[0.2, 0.5, 1.0, 2.0]);
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let check = |contacts: &[(DVec3, DVec3)]| {
+            let got = hull.loads(contacts);
+            for (g, l) in hull.grids.iter().zip(&got) {
+                let want = loads_by_hashing(g, contacts);
+                assert_eq!(*l, want, "side {}", g.side);
+            }
+            got
+        };
+        for n in [0, 1, 5, 40, 300] {
+            for _ in 0..20 {
+                let contacts: Vec<(DVec3, DVec3)> = (0..n)
+                    .map(|_| {
+                        let p = DVec3::new(0.01 + 0.04 * next(), 4.0 * next(), 4.0 * next() - 2.0);
+                        let f = DVec3::new(-1e4 * next(), 1e3 * (next() - 0.5), 1e3 * next());
+                        (p, f)
+                    })
+                    .collect();
+                check(&contacts);
+            }
+        }
+        // Equal forces on a regular pattern: many panels tie, the lowest corner wins.
+        let even: Vec<(DVec3, DVec3)> = (0..16)
+            .flat_map(|i| (0..16).map(move |k| (i, k)))
+            .map(|(i, k)| {
+                let p = DVec3::new(0.01, 0.125 + 0.25 * i as f64, -1.875 + 0.25 * k as f64);
+                (p, DVec3::new(-1e3, 0.0, 0.0))
+            })
+            .collect();
+        assert!(check(&even)[0].pressure_pa > 0.0);
+        // Contacts 2²¹ cells apart cannot be packed: the same panels by the unpacked path.
+        let far = [
+            (DVec3::new(0.01, 1.0, 0.0), DVec3::new(-2e3, 0.0, 0.0)),
+            (DVec3::new(0.01, 1.05, 0.0), DVec3::new(-1e3, 0.0, 0.0)),
+            (DVec3::new(0.01, 1.0e6, 0.0), DVec3::new(-5e2, 0.0, 0.0)),
+        ];
+        let got = check(&far);
+        assert_eq!(got[1].force_n, 3e3, "{got:?}");
     }
 }
