@@ -15,6 +15,22 @@
 /// another revision as finished (`docs/model.md`, "Physics revisions", lists them).
 pub const PHYSICS_REVISION: u32 = 2;
 
+/// What is known to be wrong in the results of an earlier physics revision, for the tables
+/// that take such results as they are (`docs/model.md`, "Physics revisions"); None if nothing
+/// beyond the change itself is known.
+pub fn physics_revision_caveat(revision: u32) -> Option<&'static str> {
+    match revision {
+        1 => Some(
+            "revision 1 could let debris enter an exact-surface bow model through its open aft \
+             cut (seen late in 20 s runs of the 5.1 sheet): once that happens its energy budget \
+             is not usable (each particle inside books hundreds of kJ or more of contact energy, \
+             and the hull's crushing and rebound tallies swing by up to tens of MJ), while its \
+             loads are affected only by those single particles",
+        ),
+        _ => None,
+    }
+}
+
 pub mod analysis;
 pub mod bodies;
 pub mod bonds;

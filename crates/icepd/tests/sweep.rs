@@ -456,6 +456,11 @@ fn results_of_another_physics_revision_are_not_taken_as_finished() {
             ),
             format!("physics revision {}", icepd::PHYSICS_REVISION + 1),
         ),
+        // Revision 1, whose energy budgets are known to go wrong late in a ship run.
+        (
+            text.replace(&line, "\"physics_revision\": 1,"),
+            "physics revision 1".to_string(),
+        ),
     ] {
         std::fs::write(&summary, &edited).unwrap();
         let e = sweep::run(&s, &out, &RunOptions::default(), &quiet).unwrap_err();
@@ -481,6 +486,12 @@ fn results_of_another_physics_revision_are_not_taken_as_finished() {
         assert_eq!(r.skipped.len(), 2);
         let md = std::fs::read_to_string(out.join("sweep.md")).unwrap();
         assert!(md.contains(&format!("thickness_m=0.6 ({says}")), "{md}");
+        // What is known to be wrong in a revision's results is said beside them.
+        assert_eq!(
+            md.contains("Revision 1 could let debris enter"),
+            says == "physics revision 1",
+            "{md}"
+        );
     }
 }
 

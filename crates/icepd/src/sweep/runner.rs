@@ -461,7 +461,7 @@ pub fn run(
         match case_state(&dir, c)? {
             CaseState::Finished => skipped.push(c.name.clone()),
             CaseState::OtherRevision { revision } if opts.accept_stale => {
-                stale.push(format!("{} ({})", c.name, describe_revision(revision)));
+                stale.push((c.name.clone(), revision));
                 skipped.push(c.name.clone())
             }
             CaseState::OtherRevision { revision } => {

@@ -242,7 +242,7 @@ pub fn md_text(
     fits: &[FitResult],
     spreads: &[(&str, Spread)],
     missing: &[String],
-    stale: &[String],
+    stale: &[(String, Option<u32>)],
 ) -> String {
     let mut s = format!("# {}\n\n", sweep.title);
     s.push_str(&format!(
@@ -379,11 +379,25 @@ pub fn md_text(
         }
     }
     if !stale.is_empty() {
+        let cases: Vec<String> = stale
+            .iter()
+            .map(|(name, r)| format!("{name} ({})", describe_revision(*r)))
+            .collect();
         s.push_str(&format!(
             "\nComputed by code of another physics revision than this build's ({}), taken as they are (`--accept-stale`): {}.\n",
             crate::PHYSICS_REVISION,
-            stale.join(", ")
+            cases.join(", ")
         ));
+        let mut revisions: Vec<u32> = stale.iter().filter_map(|(_, r)| *r).collect();
+        revisions.sort_unstable();
+        revisions.dedup();
+        for r in revisions {
+            if let Some(caveat) = crate::physics_revision_caveat(r) {
+                let mut c = caveat.to_string();
+                c[..1].make_ascii_uppercase();
+                s.push_str(&format!("\n{c}.\n"));
+            }
+        }
     }
     if !missing.is_empty() {
         s.push_str(&format!(
@@ -430,7 +444,7 @@ pub(super) fn write_tables(
     results: &[CaseResult],
     fits: &[FitResult],
     missing: &[String],
-    stale: &[String],
+    stale: &[(String, Option<u32>)],
 ) -> Result<(), SweepError> {
     let w = |name: &str, text: String| {
         output::write_atomic(out.join(name), text.as_bytes())
