@@ -8,7 +8,9 @@ F) over the lattice's G, Freund's equation of motion v/c_R = 1 - G/G_s with that
 estimate: the grips' stress, not the dynamic field at the tip), and the tip's speed over the
 last two rows (40 steps) over c_R. Also the largest of those speeds before the edge, and the
 bonds broken per metre of crack growth over those of the straight pre-cut (1 for a single
-crack on its plane, more if it branched).
+crack on its plane, more if it branched). And what the grips add while the crack crosses that
+span: the remote strain at its start and end, and the gain of the stored elastic energy
+(∝ strain²) over it.
 
     python3 scripts/griffith-freund.py docs/results/griffith/a4
 """
@@ -22,6 +24,7 @@ cr = r["rayleigh_speed_m_s"]
 hist = list(csv.DictReader(open(os.path.join(d, "griffith.csv"))))
 rows = [(float(x["t_s"]), float(x["stress_pa"]), float(x["crack_half_length_m"]))
         for x in hist]
+strain = [float(x["strain"]) for x in hist]
 span = (a + 0.25 * (0.5 * w - a), a + 0.75 * (0.5 * w - a))
 print("x_over_a,stress_mpa,gs_over_g,freund_v_over_cr,window_v_over_cr,in_speed_span")
 fastest = 0.0
@@ -42,3 +45,10 @@ grown = 2 * (rows[-1][2] - a)
 per_m = float(hist[-1]["new_broken_bonds"]) / grown / (r["precrack_bonds"] / (2 * a))
 print(f"# broken bonds per metre of growth over the pre-cut's: {per_m:.2f} "
       f"({hist[-1]['new_broken_bonds']} new)", file=sys.stderr)
+inside = [k for k, (_, _, x) in enumerate(rows) if span[0] <= x <= span[1]]
+if inside:
+    e0, e1 = strain[inside[0]], strain[inside[-1]]
+    t0, t1 = rows[inside[0]][0], rows[inside[-1]][0]
+    print(f"# across the span ({1e3 * (t1 - t0):.3f} ms) the grips' strain goes "
+          f"{e0:.4e} -> {e1:.4e} (+{100 * (e1 / e0 - 1):.1f}%, stored energy "
+          f"+{100 * ((e1 / e0) ** 2 - 1):.1f}%)", file=sys.stderr)
