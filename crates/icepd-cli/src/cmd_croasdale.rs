@@ -2,7 +2,7 @@
 //! structure (`icepd::empirical::croasdale`). Defaults: the paper's ice on a 20° slope, no
 //! friction, per metre of a narrow strip. SI units, the slope in degrees.
 
-use crate::input_error;
+use crate::flag_out_of_range;
 use anyhow::Result;
 use icepd::empirical::{croasdale_checked, CroasdaleInput};
 
@@ -67,11 +67,7 @@ pub fn run(a: &CroasdaleArgs) -> Result<()> {
             .trim_end_matches("_pa")
             .trim_end_matches("_m")
             .replace('_', "-");
-        input_error(format!(
-            "--{flag} {}: out of range; allowed: {}",
-            e.shown_value(),
-            e.allowed
-        ))
+        flag_out_of_range(&format!("--{flag}"), e.shown_value(), e.allowed)
     })?;
     if a.json {
         println!("{}", serde_json::to_string(&r)?);

@@ -1,7 +1,7 @@
 //! `icepd iso19906`: ISO 19906's global ice crushing load on a vertical structure
 //! (`icepd::empirical::iso19906`). Defaults: 0.5 m ice on a 2 m wide face, C_R = 2.8 MPa.
 
-use crate::input_error;
+use crate::flag_out_of_range;
 use anyhow::Result;
 use icepd::empirical::{iso19906_checked, Iso19906Input};
 
@@ -37,11 +37,7 @@ pub fn run(a: &Iso19906Args) -> Result<()> {
             "strength_coefficient_pa" => "cr".to_string(),
             k => k.trim_end_matches("_m").to_string(),
         };
-        input_error(format!(
-            "--{flag} {}: out of range; allowed: {}",
-            e.shown_value(),
-            e.allowed
-        ))
+        flag_out_of_range(&format!("--{flag}"), e.shown_value(), e.allowed)
     })?;
     for w in &r.warnings {
         eprintln!("warning: {w}");

@@ -199,14 +199,14 @@ fn flag_message(e: &LindqvistError, speed_flag: &'static str) -> String {
         } => {
             let flag = flag_of(field, speed_flag);
             let value = icepd::scenario::compact_number(&value.to_string());
-            format!("{flag} = {value} is out of range: allowed {range}")
+            format!("{flag} = {value} is out of range; allowed: {range}")
         }
         LindqvistError::IceDoesNotFloat { rho_ice, rho_water } => format!(
-            "--rho-water = {rho_water} is out of range: allowed > --rho-ice = {rho_ice} kg/m^3 \
+            "--rho-water = {rho_water} is out of range; allowed: > --rho-ice = {rho_ice} kg/m^3 \
              (ice must float)"
         ),
         LindqvistError::FrictionLocks { friction, limit } => format!(
-            "--friction = {friction} is out of range: allowed [0, {limit:.4}) for these \
+            "--friction = {friction} is out of range; allowed: [0, {limit:.4}) for these \
              --stem-angle-deg and --waterline-angle-deg (cos(flare)/sin(stem); Eq. 12 \
              denominator must stay positive)"
         ),
@@ -343,7 +343,7 @@ mod tests {
                     "0.8",
                 ],
                 "--friction",
-                "allowed [0, 0.",
+                "allowed: [0, 0.",
             ),
         ] {
             let e = parse(argv).unwrap().to_input().unwrap_err().to_string();

@@ -2,7 +2,7 @@
 //! Finnish-Swedish Ice Class Rules' formula. Defaults: the paper's icebreaker in 0.5 m ice at
 //! 3 kn, its 16 m bow, a parallel midbody of L/2. SI units, the stem angle in degrees.
 
-use crate::input_error;
+use crate::flag_out_of_range;
 use crate::speed_args::SpeedArgs;
 use anyhow::Result;
 use icepd::empirical::{riska_checked, RiskaInput, KNOT_MS};
@@ -60,11 +60,7 @@ pub fn run(a: &RiskaArgs) -> Result<()> {
         } else {
             e.key.trim_end_matches("_m").replace('_', "-")
         };
-        input_error(format!(
-            "--{flag} {}: out of range; allowed: {}",
-            e.shown_value(),
-            e.allowed
-        ))
+        flag_out_of_range(&format!("--{flag}"), e.shown_value(), e.allowed)
     })?;
     for w in &r.warnings {
         eprintln!("warning: {w}: the formula was fitted to merchant ships in that range");

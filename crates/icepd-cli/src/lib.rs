@@ -296,6 +296,18 @@ pub fn input_error(msg: impl Into<String>) -> anyhow::Error {
     anyhow::Error::new(InputError(msg.into()))
 }
 
+/// The input error of a flag whose value is outside its range, in the library's wording
+/// (`key = value is out of range; allowed: range`).
+pub fn flag_out_of_range(
+    flag: &str,
+    value: impl std::fmt::Display,
+    allowed: impl std::fmt::Display,
+) -> anyhow::Error {
+    input_error(format!(
+        "{flag} = {value} is out of range; allowed: {allowed}"
+    ))
+}
+
 fn init_logging() {
     let filter = tracing_subscriber::EnvFilter::try_from_env("ICEPD_LOG")
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));

@@ -1,6 +1,6 @@
 //! The speed flags shared by the empirical formulas' commands (`lindqvist`, `riska`).
 
-use crate::input_error;
+use crate::{flag_out_of_range, input_error};
 use anyhow::Result;
 use icepd::empirical::KNOT_MS;
 
@@ -39,9 +39,7 @@ impl SpeedArgs {
         };
         if !(value.is_finite() && value >= 0.0) {
             let unit = if flag == "--speed-kn" { "kn" } else { "m/s" };
-            return Err(input_error(format!(
-                "{flag} = {value} is out of range: allowed >= 0 {unit}"
-            )));
+            return Err(flag_out_of_range(flag, value, format!(">= 0 {unit}")));
         }
         Ok((flag, ms))
     }

@@ -909,7 +909,7 @@ fn croasdale_json_and_a_bad_slope() {
     let (code, _, err) = icepd(&["croasdale", "--slope-deg", "95"], &d);
     assert_eq!(code, 2, "{err}");
     assert!(
-        err.contains("--slope-deg 95") && err.contains("< 90"),
+        err.contains("--slope-deg = 95") && err.contains("< 90"),
         "{err}"
     );
 }
@@ -950,7 +950,7 @@ fn riska_json_speed_units_and_a_bad_midbody() {
     let (code, _, err) = icepd(&["riska", "--parallel-length", "90"], &d);
     assert_eq!(code, 2, "{err}");
     assert!(
-        err.contains("--parallel-length 90") && err.contains("≤ length_m"),
+        err.contains("--parallel-length = 90") && err.contains("≤ length_m"),
         "{err}"
     );
 }
@@ -967,13 +967,16 @@ fn iso19906_json_and_a_bad_coefficient() {
     let (code, _, err) = icepd(&["iso19906", "--cr", "-1"], &d);
     assert_eq!(code, 2, "{err}");
     assert!(
-        err.contains("--cr -1") && err.contains("[1e4, 1e9] Pa"),
+        err.contains("--cr = -1") && err.contains("[1e4, 1e9] Pa"),
         "{err}"
     );
     // MPa typed as Pa.
     let (code, _, err) = icepd(&["iso19906", "--cr", "2.8"], &d);
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains("--cr 2.8") && err.contains("not MPa"), "{err}");
+    assert!(
+        err.contains("--cr = 2.8") && err.contains("not MPa"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -1158,7 +1161,7 @@ fn unit_slips_and_runs_that_cannot_run_are_refused() {
         (&["riska", "--thickness", "1e300"], &["1e300", "(0, 50] m"]),
         (
             &["croasdale", "--flexural-strength", "1.125"],
-            &["--flexural-strength 1.125", "not MPa"],
+            &["--flexural-strength = 1.125", "not MPa"],
         ),
         (
             &["specimen", "--load", "tension", "--velocity", "100"],

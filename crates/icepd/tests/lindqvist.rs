@@ -225,7 +225,7 @@ fn validation_rejects_bad_values() {
     );
     assert_eq!(
         err.to_string(),
-        "stem_angle_deg = 90 is out of range: allowed (0, 90) degrees"
+        "stem_angle_deg = 90 is out of range; allowed: (0, 90) degrees"
     );
 }
 

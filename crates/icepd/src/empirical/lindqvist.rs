@@ -99,7 +99,7 @@ impl Default for LindqvistInput {
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum LindqvistError {
     /// A field is NaN, infinite or outside its allowed range.
-    #[error("{field} = {value} is out of range: allowed {range}")]
+    #[error("{field} = {value} is out of range; allowed: {range}")]
     OutOfRange {
         /// Name of the offending [`LindqvistInput`] field.
         field: &'static str,
@@ -109,7 +109,7 @@ pub enum LindqvistError {
         range: &'static str,
     },
     /// Ice must float for Eq. 14 to mean anything.
-    #[error("rho_water = {rho_water} is out of range: allowed rho_water > rho_ice = {rho_ice}")]
+    #[error("rho_water = {rho_water} is out of range; allowed: rho_water > rho_ice = {rho_ice}")]
     IceDoesNotFloat {
         /// Ice density (kg/m³).
         rho_ice: f64,
@@ -118,7 +118,7 @@ pub enum LindqvistError {
     },
     /// The denominator `1 − μ sin β / cos φ` of Eq. 12 is not positive: the friction locks.
     #[error(
-        "friction = {friction} is out of range: allowed friction < cos(flare)/sin(stem) = {limit} \
+        "friction = {friction} is out of range; allowed: friction < cos(flare)/sin(stem) = {limit} \
          for these angles (Eq. 12 denominator must stay positive)"
     )]
     FrictionLocks {
