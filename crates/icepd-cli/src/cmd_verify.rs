@@ -4,7 +4,7 @@
 //! elastic foundation (`icepd::verify`); `griffith` pulls a centre-cracked plate apart and
 //! compares its peak stress with Griffith–Irwin's (`icepd::verify::griffith`). All values SI.
 
-use crate::{input_error, OnOff};
+use crate::{as_flags, input_error, OnOff};
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand, ValueEnum};
 use icepd::bonds::{sheet, SurfaceCorrection};
@@ -505,26 +505,6 @@ fn sheet_stiffness(a: &SheetStiffnessArgs) -> Result<()> {
         );
     }
     Ok(())
-}
-
-/// A Griffith error message with its leading config field names (`a_over_horizon = 0.5: …`,
-/// `a_over_horizon, layers: …`) written as the flags that set them.
-fn as_flags(message: &str) -> String {
-    let Some((head, rest)) = message.split_once(':') else {
-        return message.to_string();
-    };
-    let (names, value) = match head.split_once(" = ") {
-        Some((n, v)) => (n, Some(v)),
-        None => (head, None),
-    };
-    let flags: Vec<String> = names
-        .split(", ")
-        .map(|n| format!("--{}", n.replace('_', "-")))
-        .collect();
-    match value {
-        Some(v) => format!("{} = {v}:{rest}", flags.join(", ")),
-        None => format!("{}:{rest}", flags.join(", ")),
-    }
 }
 
 fn griffith(a: &GriffithArgs) -> Result<()> {

@@ -57,7 +57,10 @@ pub fn run(a: &ConvergenceArgs) -> Result<()> {
     }
     for &dx in &a.dx {
         for &m in &a.m {
-            a.opts.config(load, dx, m).validate().map_err(input_error)?;
+            a.opts
+                .config(load, dx, m)
+                .validate()
+                .map_err(|e| input_error(crate::as_flags(&e)))?;
         }
     }
     prepare_out_dir(&out, ResultKind::Convergence, a.overwrite)?;

@@ -296,6 +296,27 @@ pub fn input_error(msg: impl Into<String>) -> anyhow::Error {
     anyhow::Error::new(InputError(msg.into()))
 }
 
+/// A library error message with its leading config field names (`a_over_horizon = 0.5: …`,
+/// `a_over_horizon, layers: …`, `velocity = 100 m/s: …`) written as the flags that set them
+/// (`--a-over-horizon = 0.5: …`).
+pub(crate) fn as_flags(message: &str) -> String {
+    let Some((head, rest)) = message.split_once(':') else {
+        return message.to_string();
+    };
+    let (names, value) = match head.split_once(" = ") {
+        Some((n, v)) => (n, Some(v)),
+        None => (head, None),
+    };
+    let flags: Vec<String> = names
+        .split(", ")
+        .map(|n| format!("--{}", n.replace('_', "-")))
+        .collect();
+    match value {
+        Some(v) => format!("{} = {v}:{rest}", flags.join(", ")),
+        None => format!("{}:{rest}", flags.join(", ")),
+    }
+}
+
 /// The input error of a flag whose value is outside its range, in the library's wording
 /// (`key = value is out of range; allowed: range`).
 pub fn flag_out_of_range(
@@ -387,7 +408,7 @@ pub fn prepare_out_dir(dir: &Path, kind: ResultKind, overwrite: bool) -> Result<
 fn cmd_specimen(a: &SpecimenArgs) -> Result<()> {
     a.opts.check_strengths()?;
     let cfg = a.opts.config(a.load.into(), a.dx, a.m);
-    cfg.validate().map_err(input_error)?;
+    cfg.validate().map_err(|e| input_error(as_flags(&e)))?;
     let out = a
         .out
         .clone()

@@ -1165,11 +1165,20 @@ fn unit_slips_and_runs_that_cannot_run_are_refused() {
         ),
         (
             &["specimen", "--load", "tension", "--velocity", "100"],
-            &["velocity = 100", "[0.001, 1]"],
+            &["--velocity = 100", "[0.001, 1]"],
         ),
         (
             &["specimen", "--load", "tension", "--tensile-strength", "1"],
             &["--tensile-strength = 1", "not MPa"],
+        ),
+        // Too fine to hold in memory (857 M particles): refused before anything is allocated.
+        (
+            &["specimen", "--load", "tension", "--dx", "0.0001"],
+            &["--dx = 0.0001", "at most 20,000,000"],
+        ),
+        (
+            &["convergence", "--load", "tension", "--dx", "0.0001"],
+            &["--dx = 0.0001", "at most 20,000,000"],
         ),
     ] {
         let (code, _, err) = icepd(args, &d);

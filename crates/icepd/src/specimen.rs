@@ -17,6 +17,9 @@ use std::time::Instant;
 /// Experimental critical loads the paper compares against (N).
 pub const EXPERIMENT_COMPRESSION_N: f64 = 27440.0;
 pub const EXPERIMENT_TENSION_N: f64 = 5512.5;
+/// The most particles a specimen may have (a few GB of state; dx ≈ 0.37 mm for the paper's
+/// specimen): a finer lattice is refused before anything is allocated.
+pub const MAX_SPECIMEN_PARTICLES: f64 = 20_000_000.0;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -164,6 +167,15 @@ impl SpecimenConfig {
                     self.dx
                 ));
             }
+        }
+        let total: f64 = self.size.iter().map(|l| (l / self.dx).round()).product();
+        if total > MAX_SPECIMEN_PARTICLES {
+            return Err(format!(
+                "dx = {}: gives {total} particles; at most 20,000,000 (dx ≥ {:.2e} m for this \
+                 specimen)",
+                self.dx,
+                (self.size.iter().product::<f64>() / MAX_SPECIMEN_PARTICLES).cbrt()
+            ));
         }
         Ok(())
     }
