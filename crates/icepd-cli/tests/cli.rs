@@ -1272,29 +1272,38 @@ fn verify_griffith_refuses_bad_sizes_naming_the_flag() {
     );
 }
 
+/// `icepd verify griffith` on a small, fast plate (a = 3δ, 3 layers, 10 transits) writing into
+/// `out`, with `extra` flags.
+fn small_griffith_plate(
+    d: &std::path::Path,
+    out: &std::path::Path,
+    extra: &[&str],
+) -> (i32, String, String) {
+    let mut args = vec![
+        "verify",
+        "griffith",
+        "--a-over-horizon",
+        "3",
+        "--layers",
+        "3",
+        "--height-over-width",
+        "1.5",
+        "--ramp-transits",
+        "10",
+        "--threads",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    icepd(&args, d)
+}
+
 #[test]
 fn verify_griffith_out_writes_the_history_the_record_and_both_plots() {
     let d = scratch("griffith-out");
     let out = d.join("plate");
-    let (code, stdout, err) = icepd(
-        &[
-            "verify",
-            "griffith",
-            "--a-over-horizon",
-            "3",
-            "--layers",
-            "3",
-            "--height-over-width",
-            "1.5",
-            "--ramp-transits",
-            "10",
-            "--threads",
-            "1",
-            "--out",
-            out.to_str().unwrap(),
-        ],
-        &d,
-    );
+    let (code, stdout, err) = small_griffith_plate(&d, &out, &[]);
     assert_eq!(code, 0, "{err}");
     assert!(stdout.contains("of the Rayleigh speed"), "{stdout}");
     let history = std::fs::read_to_string(out.join("griffith.csv")).unwrap();
@@ -1322,26 +1331,7 @@ fn verify_griffith_out_writes_the_history_the_record_and_both_plots() {
 fn verify_griffith_never_overwrites_results_without_the_flag() {
     let d = scratch("griffith-guard");
     let out = d.join("plate");
-    let plate = |extra: &[&str]| {
-        let mut args = vec![
-            "verify",
-            "griffith",
-            "--a-over-horizon",
-            "3",
-            "--layers",
-            "3",
-            "--height-over-width",
-            "1.5",
-            "--ramp-transits",
-            "10",
-            "--threads",
-            "1",
-            "--out",
-            out.to_str().unwrap(),
-        ];
-        args.extend_from_slice(extra);
-        icepd(&args, &d)
-    };
+    let plate = |extra: &[&str]| small_griffith_plate(&d, &out, extra);
     let (code, _, err) = plate(&[]);
     assert_eq!(code, 0, "{err}");
     let record = out.join("griffith.json");
