@@ -91,7 +91,17 @@ pub fn run(a: &SweepArgs) -> Result<()> {
     // Log progress at most every few seconds per case, so parallel jobs stay readable.
     let last_log: Mutex<Vec<(String, Instant)>> = Mutex::new(Vec::new());
     let on = |e: Event<'_>| match e {
-        Event::Skipped { case } => tracing::info!("case {case}: finished earlier, kept"),
+        Event::Skipped {
+            case,
+            output_differs: [],
+        } => tracing::info!("case {case}: finished earlier, kept"),
+        Event::Skipped {
+            case,
+            output_differs,
+        } => tracing::info!(
+            "case {case}: finished earlier with other output settings ({}), kept as it was written",
+            output_differs.join("; ")
+        ),
         Event::Started {
             case,
             index,

@@ -188,6 +188,11 @@ pub const YOUNGS_MODULUS_RANGE_PA: (f64, f64) = (1e6, 1e12);
 /// Largest gravity accepted (m/s²): Earth's is 9.81; far larger values only blow a run up.
 pub const MAX_GRAVITY: f64 = 1000.0;
 
+/// Keys that choose only which files a run writes beside its results (frames, images, the log),
+/// not any figure of them: a sweep keeps a finished case that differs from its scenario only
+/// there ([`Scenario::output_only_differences`]).
+pub const OUTPUT_ONLY_KEYS: [&str; 3] = ["run.vtk", "run.images", "run.log_every"];
+
 use crate::material::MAX_CRITICAL_STRETCH;
 
 impl IceConfig {
@@ -486,6 +491,34 @@ impl Scenario {
             s
         };
         stretches_only(self) == stretches_only(other)
+    }
+
+    /// Where this scenario, whose results are on disk, and `other`, asked for now, differ
+    /// only in keys that choose which files a run writes beside its results
+    /// ([`OUTPUT_ONLY_KEYS`]): those keys as "key: held → asked", empty if none differ. None if
+    /// they are not the same run ([`same_run_as`](Scenario::same_run_as)) even with those keys
+    /// alike. The snapshot times are not among them: `summary.json`'s fragment count is the
+    /// last snapshot's.
+    pub fn output_only_differences(&self, other: &Scenario) -> Option<Vec<String>> {
+        let mut alike = self.clone();
+        alike.run.vtk = other.run.vtk;
+        alike.run.images = other.run.images;
+        alike.run.log_every = other.run.log_every;
+        if !alike.same_run_as(other) {
+            return None;
+        }
+        let (a, b) = (&self.run, &other.run);
+        let mut diffs = Vec::new();
+        if a.vtk != b.vtk {
+            diffs.push(format!("run.vtk: {} → {}", a.vtk, b.vtk));
+        }
+        if a.images != b.images {
+            diffs.push(format!("run.images: {} → {}", a.images, b.images));
+        }
+        if a.log_every != b.log_every {
+            diffs.push(format!("run.log_every: {} → {}", a.log_every, b.log_every));
+        }
+        Some(diffs)
     }
 
     pub fn dx(&self) -> f64 {

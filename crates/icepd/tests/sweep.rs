@@ -325,6 +325,45 @@ fn killed_sweep_reruns_only_the_missing_cases() {
         "{msg}"
     );
     assert_eq!(std::fs::read_to_string(&kept).unwrap(), kept_text);
+
+    // Asking for other frames, images or log lines only is the same run: kept, and said so.
+    let held = &s.cases[0].scenario.run;
+    let (_, s3) = sweep_file(
+        &d,
+        "thick3",
+        &TWO_THICKNESSES.replace(
+            "[vary]",
+            &format!(
+                "[set]\nrun.vtk = {}\nrun.log_every = {}\n[vary]",
+                !held.vtk,
+                held.log_every + 7
+            ),
+        ),
+    );
+    let said = std::sync::Mutex::new(Vec::new());
+    let listen = |e: Event<'_>| {
+        if let Event::Skipped {
+            case,
+            output_differs,
+        } = e
+        {
+            said.lock()
+                .unwrap()
+                .push(format!("{case}: {}", output_differs.join("; ")));
+        }
+    };
+    let r = sweep::run(&s3.unwrap(), &out, &opts, &listen).unwrap();
+    assert!(r.ran.is_empty(), "{:?}", r.ran);
+    assert_eq!(r.skipped.len(), 2);
+    let expected = format!(
+        "thickness_m=0.6: run.vtk: {} → {}; run.log_every: {} → {}",
+        held.vtk,
+        !held.vtk,
+        held.log_every,
+        held.log_every + 7
+    );
+    assert_eq!(said.lock().unwrap()[0], expected);
+    assert_eq!(std::fs::read_to_string(&kept).unwrap(), kept_text);
 }
 
 #[test]

@@ -41,9 +41,12 @@ impl Default for RunOptions<'_> {
 
 /// What a sweep reports while it runs.
 pub enum Event<'a> {
-    /// Already finished on an earlier run of the same DIR.
+    /// Already finished on an earlier run of the same DIR. `output_differs` lists the keys of
+    /// [`crate::scenario::OUTPUT_ONLY_KEYS`] it was run with otherwise ("key: held → asked"):
+    /// its results are kept, its files are those it wrote.
     Skipped {
         case: &'a str,
+        output_differs: &'a [String],
     },
     Started {
         case: &'a str,
@@ -328,8 +331,9 @@ pub fn case_state(dir: &Path, case: &Case) -> Result<CaseState, SweepError> {
             dir.display()
         )));
     };
-    // The title is a label: a case written before sweeps titled their cases is the same case.
-    if held.same_run_as(&case.scenario) {
+    // The title is a label: a case written before sweeps titled their cases is the same case;
+    // so is one run with other frames, images or log lines.
+    if held.output_only_differences(&case.scenario).is_some() {
         let revision = summary_revision(dir);
         return Ok(if revision == Some(crate::PHYSICS_REVISION) {
             CaseState::Finished
@@ -347,6 +351,16 @@ pub fn case_state(dir: &Path, case: &Case) -> Result<CaseState, SweepError> {
         dir.display(),
         diff
     )))
+}
+
+/// The output-only keys ([`crate::scenario::OUTPUT_ONLY_KEYS`]) the finished case in `dir` was
+/// run with otherwise than `case` asks, as "key: held → asked" (empty if none, or unreadable).
+pub fn output_differences(dir: &Path, case: &Case) -> Vec<String> {
+    std::fs::read_to_string(dir.join("scenario.resolved.toml"))
+        .ok()
+        .and_then(|t| Scenario::from_toml(&t).ok())
+        .and_then(|held| held.output_only_differences(&case.scenario))
+        .unwrap_or_default()
 }
 
 /// The key paths where two scenarios differ, as "key: old → new" (at most five).
@@ -498,7 +512,16 @@ pub fn run(
         format!("writing {}", out.join("sweep.toml").display()),
     ))?;
     for name in &skipped {
-        on(Event::Skipped { case: name });
+        let differs = sweep
+            .cases
+            .iter()
+            .find(|c| &c.name == name)
+            .map(|c| output_differences(&Sweep::case_dir(out, c), c))
+            .unwrap_or_default();
+        on(Event::Skipped {
+            case: name,
+            output_differs: &differs,
+        });
     }
     let foreign: Vec<String> = folder_list(&out.join("cases"))
         .into_iter()
