@@ -1,5 +1,5 @@
 //! `icepd bench`: times the hot paths on the paper's plate.
-use crate::{input_error, peak_rss_bytes};
+use crate::{flag_out_of_range, input_error, peak_rss_bytes};
 use anyhow::Result;
 use clap::{Args, ValueEnum};
 use icepd::bonds::{PdBody, SurfaceCorrection};
@@ -91,14 +91,15 @@ pub fn run(a: &BenchArgs) -> Result<()> {
         )));
     }
     if a.steps == 0 {
-        return Err(input_error("--steps 0: must be ≥ 1"));
+        return Err(flag_out_of_range("--steps", 0, "≥ 1"));
     }
     // The scenario's range of the horizon ratio (ice.horizon_ratio).
     if !(a.m.is_finite() && (1.0..=6.0).contains(&a.m)) {
-        return Err(input_error(format!(
-            "--m {}: the horizon ratio δ/dx must be in [1, 6] (the paper's 3.015)",
-            a.m
-        )));
+        return Err(flag_out_of_range(
+            "--m",
+            a.m,
+            "[1, 6] (the horizon ratio δ/dx; the paper's 3.015)",
+        ));
     }
     let out = match a.case {
         BenchCase::Plate => plate(a)?,

@@ -2,7 +2,7 @@
 //! separated as full-scale ship ice-load records are (`analysis::load_peaks`).
 
 use crate::cmd_period::HistoryArgs;
-use crate::input_error;
+use crate::flag_out_of_range;
 use anyhow::Result;
 use icepd::analysis::{load_peaks, mean_interval, LoadPeak, RAYLEIGH_SEPARATION};
 
@@ -26,16 +26,15 @@ pub struct PeaksArgs {
 
 pub fn run(a: &PeaksArgs) -> Result<()> {
     if !(a.separation > 0.0 && a.separation <= 1.0) {
-        return Err(input_error(format!(
-            "--separation {}: must be in (0, 1] (the fraction of the smaller peak the load must fall below between two peaks)",
-            a.separation
-        )));
+        return Err(flag_out_of_range(
+            "--separation",
+            a.separation,
+            "(0, 1] (the fraction of the smaller peak the load must fall below between two peaks)",
+        ));
     }
     if let Some(th) = a.threshold_n {
         if !th.is_finite() {
-            return Err(input_error(format!(
-                "--threshold-n {th}: must be a finite load in N"
-            )));
+            return Err(flag_out_of_range("--threshold-n", th, "a finite load (N)"));
         }
     }
     let window = a.history.read()?;

@@ -2,7 +2,7 @@
 //! (`ice_load.csv`), with the estimator of the run summary (`analysis::dominant_period`), so
 //! that histories written before a change of the estimator can be read again.
 
-use crate::input_error;
+use crate::{flag_out_of_range, input_error};
 use anyhow::Result;
 use std::path::{Path, PathBuf};
 
@@ -146,15 +146,15 @@ pub(crate) fn read_window(
     let to = to_s.unwrap_or(f64::INFINITY);
     for (flag, v) in [("--from-s", from_s), ("--to-s", to_s)] {
         if let Some(v) = v.filter(|v| !v.is_finite()) {
-            return Err(input_error(format!(
-                "{flag} {v}: must be a finite time (s)"
-            )));
+            return Err(flag_out_of_range(flag, v, "a finite time (s)"));
         }
     }
     if to <= from {
-        return Err(input_error(format!(
-            "--to-s {to} must be later than the window's start {from}"
-        )));
+        return Err(flag_out_of_range(
+            "--to-s",
+            to,
+            format!("later than the window's start, {from} s"),
+        ));
     }
     let window: Vec<(f64, f64)> = ts
         .iter()

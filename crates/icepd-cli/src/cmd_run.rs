@@ -1,5 +1,5 @@
 //! `icepd run` and `icepd check`: level-ice scenarios.
-use crate::{input_error, Interrupted};
+use crate::{flag_out_of_range, input_error, Interrupted};
 use anyhow::{Context, Result};
 use clap::Args;
 use icepd::checkpoint;
@@ -375,9 +375,11 @@ fn apply_overrides(a: &RunArgs, s: &mut Scenario) -> Result<()> {
     }
     if let Some(m) = a.checkpoint_every_min {
         if !(m.is_finite() && m >= 0.0) {
-            return Err(input_error(format!(
-                "--checkpoint-every-min {m}: must be ≥ 0 minutes (0 = not by time)"
-            )));
+            return Err(flag_out_of_range(
+                "--checkpoint-every-min",
+                m,
+                "≥ 0 minutes (0 = not by time)",
+            ));
         }
         s.run.checkpoint_every_min = m;
     }

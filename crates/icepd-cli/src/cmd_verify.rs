@@ -4,7 +4,7 @@
 //! elastic foundation (`icepd::verify`); `griffith` pulls a centre-cracked plate apart and
 //! compares its peak stress with Griffith–Irwin's (`icepd::verify::griffith`). All values SI.
 
-use crate::{as_flags, input_error, OnOff};
+use crate::{as_flags, flag_out_of_range, input_error, OnOff};
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand, ValueEnum};
 use icepd::bonds::{sheet, SurfaceCorrection};
@@ -210,9 +210,11 @@ fn positive(flag: &str, v: f64, unit: &str) -> Result<()> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(input_error(format!(
-            "{flag} {v}: must be a finite number > 0 ({unit})"
-        )))
+        Err(flag_out_of_range(
+            flag,
+            v,
+            format!("a finite number > 0 ({unit})"),
+        ))
     }
 }
 
@@ -223,11 +225,11 @@ impl SheetArgs {
         let layers = match (self.layers, self.dx) {
             (Some(l), _) => {
                 if l < *LAYERS.start() as i64 || l > *LAYERS.end() as i64 {
-                    return Err(input_error(format!(
-                        "--layers {l}: must be in {}..={}",
-                        LAYERS.start(),
-                        LAYERS.end()
-                    )));
+                    return Err(flag_out_of_range(
+                        "--layers",
+                        l,
+                        format!("{}..={}", LAYERS.start(), LAYERS.end()),
+                    ));
                 }
                 l as usize
             }
@@ -237,13 +239,17 @@ impl SheetArgs {
                 if !(l >= *LAYERS.start() as f64 && l <= *LAYERS.end() as f64)
                     || (l * dx - self.thickness).abs() > 1e-6 * self.thickness
                 {
-                    return Err(input_error(format!(
-                        "--dx {dx}: must divide the thickness {} m into {}..={} layers (thickness/dx = {:.4})",
-                        self.thickness,
-                        LAYERS.start(),
-                        LAYERS.end(),
-                        self.thickness / dx
-                    )));
+                    return Err(flag_out_of_range(
+                        "--dx",
+                        dx,
+                        format!(
+                            "a spacing that divides the thickness {} m into {}..={} layers (thickness/dx = {:.4})",
+                            self.thickness,
+                            LAYERS.start(),
+                            LAYERS.end(),
+                            self.thickness / dx
+                        ),
+                    ));
                 }
                 l as usize
             }
@@ -263,28 +269,35 @@ impl SheetArgs {
         positive("--water-density", self.water_density, "kg/m³")?;
         positive("--gravity", self.gravity, "m/s²")?;
         if !(self.m.is_finite() && (1.0..=8.0).contains(&self.m)) {
-            return Err(input_error(format!("--m {}: must be in [1, 8]", self.m)));
+            return Err(flag_out_of_range("--m", self.m, "[1, 8]"));
         }
         if !(self.tol.is_finite() && verify::TOL_RANGE.contains(&self.tol)) {
-            return Err(input_error(format!(
-                "--tol {}: must be in [{:e}, {:e}]",
+            return Err(flag_out_of_range(
+                "--tol",
                 self.tol,
-                verify::TOL_RANGE.start(),
-                verify::TOL_RANGE.end()
-            )));
+                format!(
+                    "[{:e}, {:e}]",
+                    verify::TOL_RANGE.start(),
+                    verify::TOL_RANGE.end()
+                ),
+            ));
         }
         if self.max_iter == 0 {
-            return Err(input_error("--max-iter 0: must be at least 1"));
+            return Err(flag_out_of_range("--max-iter", 0, "≥ 1"));
         }
         let foundation = match self.foundation {
             FoundationArg::Springs => Foundation::Springs,
             FoundationArg::Buoyancy => Foundation::Buoyancy,
         };
         if foundation == Foundation::Buoyancy && self.density >= self.water_density {
-            return Err(input_error(format!(
-                "--density {}: must be below --water-density {} for the ice to float (--foundation buoyancy)",
-                self.density, self.water_density
-            )));
+            return Err(flag_out_of_range(
+                "--density",
+                self.density,
+                format!(
+                    "< --water-density = {} kg/m³, for the ice to float (--foundation buoyancy)",
+                    self.water_density
+                ),
+            ));
         }
         let base = match kind {
             SheetKind::Strip => FloatingSheet::strip(),
@@ -439,13 +452,10 @@ fn print_summary(r: &FloatingResult) {
 
 fn sheet_stiffness(a: &SheetStiffnessArgs) -> Result<()> {
     if !(1..=64).contains(&a.layers_max) {
-        return Err(input_error(format!(
-            "--layers-max {}: must be in 1..=64",
-            a.layers_max
-        )));
+        return Err(flag_out_of_range("--layers-max", a.layers_max, "1..=64"));
     }
     if !(a.m.is_finite() && (1.0..=8.0).contains(&a.m)) {
-        return Err(input_error(format!("--m {}: must be in [1, 8]", a.m)));
+        return Err(flag_out_of_range("--m", a.m, "[1, 8]"));
     }
     let pv = match a.partial_volume {
         OnOff::On => PartialVolume::Linear,

@@ -189,6 +189,7 @@ impl SpecimenOptions {
             ("--compressive-strength", self.compressive_strength),
         ] {
             if let Some(v) = v.filter(|v| !(v.is_finite() && (lo..=hi).contains(v))) {
+                // The wording of the specimen's other range errors (`SpecimenConfig`).
                 return Err(input_error(format!(
                     "{flag} = {v}: must be in [{lo:e}, {hi:e}] Pa (ice: ~0.5–15 MPa; the unit is Pa, not MPa)"
                 )));
@@ -349,7 +350,7 @@ pub fn run(cli: Cli) -> Result<()> {
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(t) = cli.threads {
         if t == 0 || t > 1024 {
-            return Err(input_error(format!("--threads {t}: must be in 1..=1024")));
+            return Err(flag_out_of_range("--threads", t, "1..=1024"));
         }
         builder = builder.num_threads(t);
     }
