@@ -7,8 +7,10 @@
 #
 #   scripts/retabulate.sh [STUDY…]     # default: every study below
 #
-# The both-held reading of Case II at the paper's resolution shares its 1.8 GPa case with
-# s0t-held/ (the same physics); a copy is put in place for the tabulation and removed after.
+# Two studies share a case held elsewhere, with the same physics; a copy is put in place for
+# the tabulation and removed after: the both-held reading of Case II at the paper's resolution
+# takes its 1.8 GPa case from s0t-held/, and Case I at the paper's resolution takes its 1.8 GPa
+# case from the paper-5.1 run (which wrote VTK frames, an output-only difference).
 # Superseded folders (thickness-7e10c20/, speed-paper-resolution/) keep their tables as written.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -39,8 +41,13 @@ if [ ${#studies[@]} -eq 0 ]; then
   mapfile -t studies < <(printf '%s\n' "${!SWEEP[@]}" | sort)
 fi
 
-shared=$S2/both-held/cases/youngs_modulus_pa=1.8e9
-cleanup() { if [ -n "${copied:-}" ]; then rm -rf "$shared"; fi; }
+declare -A SHARED_FROM SHARED_TO
+SHARED_FROM[case2-paper-resolution/both-held]=$S2/s0t-held/cases/youngs_modulus_pa=1.8e9
+SHARED_TO[case2-paper-resolution/both-held]=$S2/both-held/cases/youngs_modulus_pa=1.8e9
+SHARED_FROM[case1-paper-resolution]=$R/paper-5.1
+SHARED_TO[case1-paper-resolution]=$R/case1-paper-resolution/cases/youngs_modulus_pa=1.8e9
+copied=
+cleanup() { if [ -n "${copied:-}" ]; then rm -rf "$copied"; fi; copied=; }
 trap cleanup EXIT
 
 for study in "${studies[@]}"; do
@@ -50,14 +57,14 @@ for study in "${studies[@]}"; do
     exit 2
   fi
   dir=$R/$study
-  if [ "$study" = case2-paper-resolution/both-held ] && [ ! -e "$shared" ]; then
-    cp -r "$S2/s0t-held/cases/youngs_modulus_pa=1.8e9" "$shared"
-    copied=1
+  to=${SHARED_TO[$study]:-}
+  if [ -n "$to" ] && [ ! -e "$to" ]; then
+    cp -r "${SHARED_FROM[$study]}" "$to"
+    copied=$to
   fi
   args=()
   for s in ${SETS[$study]:-}; do args+=(--set "$s"); done
   echo "== $study ${args[*]}"
   "$B" sweep "sweeps/$sweep.toml" --out "$dir" --tables-only --accept-stale "${args[@]}"
   cleanup
-  copied=
 done
