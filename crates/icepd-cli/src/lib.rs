@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
+pub mod cmd_attainable;
 pub mod cmd_bench;
 pub mod cmd_croasdale;
 pub mod cmd_iso19906;
@@ -54,6 +55,8 @@ pub enum Command {
     Croasdale(cmd_croasdale::CroasdaleArgs),
     /// Riska's level-ice resistance (Finnish-Swedish Ice Class Rules), a second empirical reference.
     Riska(cmd_riska::RiskaArgs),
+    /// Attainable speed in level ice: where the net thrust meets the resistance of Lindqvist's and Riska's formulas and of a speed sweep
+    Attainable(cmd_attainable::AttainableArgs),
     /// ISO 19906 global ice crushing load on a vertical structure (for the cylinder cases).
     Iso19906(cmd_iso19906::Iso19906Args),
     /// Parameter study: a base scenario run over varied values (paper Sections 5.2–5.4).
@@ -376,6 +379,7 @@ fn run_in_pool(cli: Cli) -> Result<()> {
         Command::Lindqvist(a) => cmd_lindqvist::run(&a),
         Command::Croasdale(a) => cmd_croasdale::run(&a),
         Command::Riska(a) => cmd_riska::run(&a),
+        Command::Attainable(a) => cmd_attainable::run(&a),
         Command::Iso19906(a) => cmd_iso19906::run(&a),
         Command::Bench(a) => cmd_bench::run(&a),
         Command::Sweep(a) => cmd_sweep::run(&a),

@@ -1355,3 +1355,87 @@ fn verify_griffith_never_overwrites_results_without_the_flag() {
     assert!(err.contains("icepd run"), "{err}");
     assert!(!record.exists());
 }
+
+/// `icepd attainable`: the Lindqvist speed it finds is where `icepd lindqvist` gives the net
+/// thrust (two code paths), a two-speed sweep gives the closed-form crossing of its line with
+/// the thrust parabola, and bad input or an existing plot is refused.
+#[test]
+fn attainable_speed_is_where_thrust_meets_resistance() {
+    let d = scratch("attainable");
+    let sweep = d.join("sw");
+    std::fs::create_dir_all(&sweep).unwrap();
+    // 3 and 8 kn, 2.0e5 and 4.5e5 N, and a row of an unfinished case (NaN) that is skipped.
+    std::fs::write(
+        sweep.join("sweep.csv"),
+        "structure.speed_kn,mean_resistance_n,case\n3,200000,speed_kn=3\n5,NaN,speed_kn=5\n8,450000,speed_kn=8\n",
+    )
+    .unwrap();
+    let attainable = |t_b: &str, v_ow_kn: &str, extra: &[&str]| {
+        let head = [
+            "attainable",
+            "--bollard-pull-n",
+            t_b,
+            "--open-water-speed-kn",
+            v_ow_kn,
+        ];
+        icepd(&[&head[..], extra].concat(), &d)
+    };
+    let (t_b, v_ow_kn) = (6.0e5, 14.0);
+    let (code, out, err) = attainable("6e5", "14", &["--sweep", "sw", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let j: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    let knot = 1852.0 / 3600.0;
+    let u = v_ow_kn * knot;
+    let thrust = |v: f64| t_b * (1.0 - v / (3.0 * u) - 2.0 * v * v / (3.0 * u * u));
+
+    // The sweep's line R = r0 + s (v − v0) meets the parabola at the larger root.
+    let (v0, v1) = (3.0 * knot, 8.0 * knot);
+    let s = (4.5e5 - 2.0e5) / (v1 - v0);
+    let (a, b, c) = (
+        2.0 * t_b / (3.0 * u * u),
+        t_b / (3.0 * u) + s,
+        2.0e5 - s * v0 - t_b,
+    );
+    let exact = (-b + (b * b - 4.0 * a * c).sqrt()) / (2.0 * a);
+    assert!(exact > v0 && exact < v1, "{exact}");
+    assert_eq!(j["sweep"]["kind"], "speed", "{j}");
+    let v = j["sweep"]["speed_ms"].as_f64().unwrap();
+    assert!((v - exact).abs() < 1e-9 * exact, "{v} vs {exact}");
+
+    // Lindqvist and Riska: `icepd lindqvist` / `icepd riska` at the speed found give the net
+    // thrust there.
+    for formula in ["lindqvist", "riska"] {
+        assert_eq!(j[formula]["kind"], "speed", "{j}");
+        let v = j[formula]["speed_ms"].as_f64().unwrap();
+        let (code, out, err) = icepd(&[formula, "--speed-ms", &v.to_string(), "--json"], &d);
+        assert_eq!(code, 0, "{err}");
+        let r: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+        let r = r["r_n"].as_f64().unwrap();
+        assert!(
+            (r - thrust(v)).abs() < 1e-6 * r,
+            "{formula}: {r} vs {}",
+            thrust(v)
+        );
+    }
+
+    // Below the resistance at rest: stuck.
+    let (code, out, _) = attainable("1e5", "14", &[]);
+    assert_eq!(code, 0);
+    assert!(out.contains("stuck"), "{out}");
+
+    // Bad input: exit 2, named; an existing plot is not overwritten.
+    let (code, _, err) = attainable("6e5", "-3", &[]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("--open-water-speed-kn = -3 is out of range"),
+        "{err}"
+    );
+    std::fs::write(d.join("p.png"), "earlier").unwrap();
+    let (code, _, err) = attainable("6e5", "14", &["--plot", "p.png"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--plot p.png"), "{err}");
+    assert_eq!(std::fs::read_to_string(d.join("p.png")).unwrap(), "earlier");
+    let (code, _, err) = attainable("6e5", "14", &["--plot", "new.png"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(std::fs::metadata(d.join("new.png")).unwrap().len() > 1000);
+}

@@ -8,6 +8,8 @@
 //!   Rules' formula: a second empirical reference for the ship (not in the paper).
 //! * [`iso19906`] — ISO 19906 global ice crushing load on a vertical structure (not in the
 //!   paper), for the cylinder scenarios.
+//! * [`attainable`] — the attainable speed in level ice, where the net thrust (Juva and Riska
+//!   2002) meets a formula's or a speed sweep's resistance (not in the paper).
 
 pub mod lindqvist;
 pub use lindqvist::*;
@@ -20,6 +22,9 @@ pub use riska::*;
 
 pub mod iso19906;
 pub use iso19906::*;
+
+pub mod attainable;
+pub use attainable::*;
 
 use thiserror::Error;
 
