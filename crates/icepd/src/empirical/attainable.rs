@@ -3,7 +3,7 @@
 //!
 //! Net thrust, the propellers' thrust less the open-water resistance, in the approximation of
 //! Juva and Riska (2002, "On the power requirement in the Finnish-Swedish ice class rules",
-//! Winter Navigation Research Board report 53), used by the Finnish-Swedish Ice Class Rules'
+//! Winter Navigation Research Board research report), used by the Finnish-Swedish Ice Class Rules'
 //! power guidelines:
 //!
 //! `T_net(v) = T_B (1 − v / (3 v_ow) − 2 v² / (3 v_ow²))`
