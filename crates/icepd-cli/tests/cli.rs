@@ -622,8 +622,8 @@ fn shipped_sweeps_are_valid() {
         }
     }
     assert_eq!(
-        n, 9,
-        "the paper's five studies, Case II read with both strengths held, thickness and speed with the full model, the scatter ensemble"
+        n, 10,
+        "the paper's five studies, Case II read with both strengths held, Case III with one critical stretch, thickness and speed with the full model, the scatter ensemble"
     );
     let load = |f: &str| icepd::sweep::Sweep::load(&root.join("sweeps").join(f)).unwrap();
     // The scatter ensemble: eight cases of one physics at the coarse pass, the track moved
@@ -698,6 +698,25 @@ fn shipped_sweeps_are_valid() {
     let c3 = load("paper-5.4-case3-compressive-strength.toml");
     assert_eq!(c3.cases.len(), 11);
     assert_eq!(c3.cases[10].scenario.ice.s0_compression(), 6.0e6 / 1.8e9);
+    // The one-stretch reading of Case III: both stretches scaled by σc / 5.64 MPa, in the
+    // ratio of the paper's 0.000625 to 0.003133, the same cases as the other reading.
+    let c3s = load("paper-5.4-case3-one-stretch.toml");
+    assert_eq!(c3s.cases.len(), 11);
+    for (a, b) in c3s.cases.iter().zip(&c3.cases) {
+        assert_eq!(a.name, b.name);
+        let (ia, ib) = (&a.scenario.ice, &b.scenario.ice);
+        assert!(
+            (ia.s0_compression() / ib.s0_compression() - 1.0).abs() < 1e-9,
+            "{}",
+            a.name
+        );
+        let ratio = ia.s0_tension() / ia.s0_compression();
+        assert!(
+            (ratio / (0.000625 / 0.003133) - 1.0).abs() < 1e-6,
+            "{}: {ratio}",
+            a.name
+        );
+    }
 }
 
 #[test]
