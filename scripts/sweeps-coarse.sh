@@ -33,3 +33,4 @@ run paper-5.4-case3-compressive-strength.toml case3-compressive-strength
 run paper-5.4-case2-modulus-fixed-strength.toml case2-modulus-fixed-strength
 run paper-5.4-case1-modulus.toml case1-modulus
 run paper-5.4-case2-both-strengths.toml case2-both-strengths
+run paper-5.4-case3-one-stretch.toml case3-one-stretch-coarse
