@@ -188,11 +188,6 @@ pub const YOUNGS_MODULUS_RANGE_PA: (f64, f64) = (1e6, 1e12);
 /// Largest gravity accepted (m/s²): Earth's is 9.81; far larger values only blow a run up.
 pub const MAX_GRAVITY: f64 = 1000.0;
 
-/// Keys that choose only which files a run writes beside its results (frames, images, the log),
-/// not any figure of them: a sweep keeps a finished case that differs from its scenario only
-/// there ([`Scenario::output_only_differences`]).
-pub const OUTPUT_ONLY_KEYS: [&str; 3] = ["run.vtk", "run.images", "run.log_every"];
-
 use crate::material::MAX_CRITICAL_STRETCH;
 
 impl IceConfig {
@@ -494,8 +489,9 @@ impl Scenario {
     }
 
     /// Where this scenario, whose results are on disk, and `other`, asked for now, differ
-    /// only in keys that choose which files a run writes beside its results
-    /// ([`OUTPUT_ONLY_KEYS`]): those keys as "key: held → asked", empty if none differ. None if
+    /// only in keys that choose which files a run writes beside its results, not any figure
+    /// of them (`run.vtk`, `run.images`, `run.log_every`): those keys as "key: held → asked",
+    /// empty if none differ. A sweep keeps such a finished case. None if
     /// they are not the same run ([`same_run_as`](Scenario::same_run_as)) even with those keys
     /// alike. The snapshot times are not among them: `summary.json`'s fragment count is the
     /// last snapshot's.

@@ -42,7 +42,7 @@ impl Default for RunOptions<'_> {
 /// What a sweep reports while it runs.
 pub enum Event<'a> {
     /// Already finished on an earlier run of the same DIR. `output_differs` lists the keys of
-    /// [`crate::scenario::OUTPUT_ONLY_KEYS`] it was run with otherwise ("key: held → asked"):
+    /// ([`Scenario::output_only_differences`]) it was run with otherwise ("key: held → asked"):
     /// its results are kept, its files are those it wrote.
     Skipped {
         case: &'a str,
@@ -353,7 +353,7 @@ pub fn case_state(dir: &Path, case: &Case) -> Result<CaseState, SweepError> {
     )))
 }
 
-/// The output-only keys ([`crate::scenario::OUTPUT_ONLY_KEYS`]) the finished case in `dir` was
+/// The output-only keys ([`Scenario::output_only_differences`]) the finished case in `dir` was
 /// run with otherwise than `case` asks, as "key: held → asked" (empty if none, or unreadable).
 pub fn output_differences(dir: &Path, case: &Case) -> Vec<String> {
     std::fs::read_to_string(dir.join("scenario.resolved.toml"))
