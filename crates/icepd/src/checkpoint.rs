@@ -31,10 +31,12 @@ pub const MAGIC: [u8; 8] = *b"ICEPDCKP";
 /// energy drag, damping, crushing, hull friction and the rebound limit dissipated (five f64);
 /// version 4 the structure's work on the fixed edges' held particles (one f64); version 5 the
 /// added mass shed (one f64); version 6 the hull panels' maxima since the last load row (a
-/// count, then side, pressure, force and area per panel size).
-pub const VERSION: u32 = 6;
+/// count, then side, pressure, force and area per panel size); version 7 the most downward
+/// vertical load so far (one f64).
+pub const VERSION: u32 = 7;
 /// The oldest version this build still reads (a version-1 checkpoint resumes with the broken
-/// bonds' energy unknown, versions 1 to 3 with the dissipated energy unknown).
+/// bonds' energy unknown, versions 1 to 3 with the dissipated energy unknown, versions 1 to 6
+/// with the most downward vertical load unknown).
 pub const OLDEST_READABLE: u32 = 1;
 const HEADER_LEN: u64 = 8 + 4 + 4 + 8 + 8 + 4;
 

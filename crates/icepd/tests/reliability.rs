@@ -1,11 +1,12 @@
 //! Checkpoint and resume, crash-safe output and blow-up detection on a coarse case: a
 //! cylinder pushed into a small sheet (2700 particles) for a few hundred steps.
+mod common;
+use common::{run_until, tempdir};
 use icepd::checkpoint::{self, CheckpointError};
 use icepd::record::RunRecord;
 use icepd::scenario::Scenario;
 use icepd::sim::{self, RunOptions, RunOutcome, SimError, CHECKPOINT_FILE};
-use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::path::Path;
 
 /// 6 m × 6 m × 0.6 m, dx = 0.2 m; the cylinder touches the ice within the first steps and
 /// breaks bonds, so contact, broken-bond contact pairs, snapshots and VTK frames all happen.
@@ -35,29 +36,6 @@ images = false
 {extra_run}
 "#
     ))
-    .unwrap()
-}
-
-fn tempdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("icepd-rel-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-/// Runs until the progress report passes `stop_at`, then asks the run to stop.
-fn run_until(s: &Scenario, dir: &Path, stop_at: Option<u64>, resume: bool) -> RunOutcome {
-    let stop = AtomicBool::new(false);
-    let opts = RunOptions {
-        resume,
-        stop: Some(&stop),
-        ..Default::default()
-    };
-    sim::run_with(s, dir, &opts, |p| {
-        if stop_at.is_some_and(|k| p.step >= k) {
-            stop.store(true, Ordering::SeqCst);
-        }
-    })
     .unwrap()
 }
 
@@ -378,8 +356,8 @@ fn older_checkpoints_resume_with_what_they_lacked_unknown() {
         "{:?}",
         full.energy
     );
-    // Format 6 appends the hull panels' maxima (a count, then 4 f64 per panel size) to
-    // format 5, which appends the added mass shed to format 4, which appends the fixed edges'
+    // Format 7 appends the most downward vertical load (one f64) to format 6, which appends
+    // the hull panels' maxima (a count, then 4 f64 per panel size) to format 5, which appends the added mass shed to format 4, which appends the fixed edges'
     // tally to format 3, which appends the five dissipation tallies to format 2, which appends
     // the fracture tally to format 1: each older payload is the current one without its tail.
     let header = String::from_utf8(read(&whole.join("hull_panels.csv"))).unwrap();
@@ -387,16 +365,23 @@ fn older_checkpoints_resume_with_what_they_lacked_unknown() {
     assert!(sides >= 1, "{header}");
     let panels = 8 + 32 * sides;
     let panel_rows = |d: &Path| csv_rows(&d.join("hull_panels.csv")).1;
-    for (version, tail) in [(1u32, 8 * 8), (2, 7 * 8), (3, 2 * 8), (4, 8), (5, 0)] {
-        let tail = tail + panels;
+    for (version, tail) in [
+        (1u32, 8 * 8),
+        (2, 7 * 8),
+        (3, 2 * 8),
+        (4, 8),
+        (5, 0),
+        (6, 0),
+    ] {
+        let tail = tail + if version < 6 { panels } else { 0 } + 8;
         let dir = tempdir(&format!("v{version}-parts"));
         run_until(&s, &dir, Some(120), false);
         let ckpt = dir.join(CHECKPOINT_FILE);
         let bytes = read(&ckpt);
-        assert_eq!(checkpoint::verify(&ckpt).unwrap().version, 6);
-        // The dropped panel section starts with its count of sizes.
+        assert_eq!(checkpoint::verify(&ckpt).unwrap().version, 7);
+        // The panel section starts with its count of sizes.
         assert_eq!(
-            bytes[bytes.len() - panels..][..8],
+            bytes[bytes.len() - 8 - panels..][..8],
             (sides as u64).to_le_bytes()
         );
         let head = 8 + 4 + 4 + 8 + 8 + 4;
@@ -437,6 +422,15 @@ fn older_checkpoints_resume_with_what_they_lacked_unknown() {
             assert_eq!(resumed.energy.dissipated, None);
             assert_eq!(resumed.energy.remainder_j, None);
         }
+        // No older format carried the most downward vertical load: unknown, not the resumed
+        // span's.
+        assert!(full.min_vertical_n <= 0.0, "{}", full.min_vertical_n);
+        assert!(
+            resumed.min_vertical_n.is_nan(),
+            "{}",
+            resumed.min_vertical_n
+        );
+        assert_eq!(resumed.max_vertical_n, full.max_vertical_n);
         assert_eq!(resumed.energy.kinetic_j, full.energy.kinetic_j);
         assert_eq!(
             resumed.energy.structure_contact_j,

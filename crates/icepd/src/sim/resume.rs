@@ -17,6 +17,9 @@ pub(super) struct LoopState {
     pub(super) first_contact: Option<f64>,
     pub(super) max_res: f64,
     pub(super) max_vert: f64,
+    /// Most downward vertical load of a step (N); NaN when the run was resumed from a checkpoint
+    /// of format 6 or older, which did not carry it.
+    pub(super) min_vert: f64,
     pub(super) next_snapshot: f64,
     /// Listed snapshot times still ahead, sorted.
     pub(super) extra_times: Vec<f64>,
@@ -48,6 +51,7 @@ impl LoopState {
             first_contact: None,
             max_res: 0.0,
             max_vert: f64::NEG_INFINITY,
+            min_vert: f64::INFINITY,
             next_snapshot: 0.0,
             extra_times,
             last_fragments: 0,
@@ -128,6 +132,8 @@ impl LoopState {
             first_contact,
             max_res,
             max_vert,
+            // Written after the rest of the payload (format 7), read by `read_checkpoint`.
+            min_vert: f64::NAN,
             next_snapshot,
             extra_times,
             last_fragments,
@@ -187,6 +193,8 @@ pub(super) fn write_checkpoint(
                 e.f64(v)?;
             }
         }
+        // Format 7: the most downward vertical load so far.
+        e.f64(st.min_vert)?;
         Ok(())
     })?;
     Ok(n)
@@ -319,6 +327,9 @@ pub(super) fn read_checkpoint(dir: &Path, sim: &mut Simulation) -> Result<LoopSt
                     area_m2: v[3],
                 });
             }
+        }
+        if header.version >= 7 {
+            st.min_vert = d.f64()?;
         }
         Ok(st)
     })?;

@@ -13,7 +13,12 @@ pub struct RunSummary {
     pub max_resistance_n: f64,
     pub mean_lateral_n: f64,
     pub mean_vertical_n: f64,
+    /// Largest upward vertical load of a step (N); 0 if the load never points up.
     pub max_vertical_n: f64,
+    /// Most downward vertical load of a step (N), e.g. an upward-breaking cone bending the ice
+    /// up pushes the cone down; 0 if the load never points down, null (NaN) for a run resumed
+    /// from a checkpoint written before it was recorded (format 6 or older).
+    pub min_vertical_n: f64,
     /// Dominant period of the longitudinal load over the window (s); null (NaN) when none
     /// shorter than half the window dominates (`analysis::dominant_period`).
     pub load_period_s: f64,
@@ -716,6 +721,10 @@ pub fn run_with(
             analysis::panels::keep_most_loaded(&mut st.panel_peak, &sim.panel_loads);
             st.max_res = st.max_res.max(-f[0]);
             st.max_vert = st.max_vert.max(f[2]);
+            // NaN (unknown since an old checkpoint) stays NaN: f64::min would drop it.
+            if !st.min_vert.is_nan() {
+                st.min_vert = st.min_vert.min(f[2]);
+            }
             for k in 0..3 {
                 st.acc[k] += f[k];
             }
@@ -862,6 +871,7 @@ fn finish_summary(
         mean_lateral_n: analysis::window_mean(&st.ts, &st.fy, w0, w1),
         mean_vertical_n: analysis::window_mean(&st.ts, &st.fz, w0, w1),
         max_vertical_n: st.max_vert,
+        min_vertical_n: st.min_vert,
         load_period_s: analysis::dominant_period(&window, sample_dt),
         resistance_peaks: analysis::peak_summary(&st.ts, &res_series, w0, w1),
         lindqvist_resistance_n: sim.lindqvist_resistance(),

@@ -8,7 +8,34 @@ use icepd::contact::StructureParticles;
 use icepd::lattice::{Lattice, PartialVolume};
 use icepd::material::Pmb;
 use icepd::scenario::Scenario;
-use icepd::sim::{EnergyBudget, Simulation};
+use icepd::sim::{self, EnergyBudget, RunOptions, RunOutcome, Simulation};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// A fresh, empty folder under the system's temporary one, named by `name` and the process.
+pub fn tempdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("icepd-test-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Runs `s` into `dir` (resuming its checkpoint if `resume`) until the progress report passes
+/// step `stop_at`, then asks the run to stop, as Ctrl-C does.
+pub fn run_until(s: &Scenario, dir: &Path, stop_at: Option<u64>, resume: bool) -> RunOutcome {
+    let stop = AtomicBool::new(false);
+    let opts = RunOptions {
+        resume,
+        stop: Some(&stop),
+        ..Default::default()
+    };
+    sim::run_with(s, dir, &opts, |p| {
+        if stop_at.is_some_and(|k| p.step >= k) {
+            stop.store(true, Ordering::SeqCst);
+        }
+    })
+    .unwrap()
+}
 
 /// The `[structure]` of a scenario that tests a floating sheet on its own: a cylinder parked
 /// 50 m off, which never reaches the ice.
