@@ -51,7 +51,7 @@ pub enum Command {
     Bench(cmd_bench::BenchArgs),
     /// Lindqvist's empirical level-ice resistance (Eqs. 12–16), defaults from the paper's Table 4.
     Lindqvist(cmd_lindqvist::LindqvistArgs),
-    /// Croasdale's 2-D breaking load of level ice on a sloping structure (a check of bending failure).
+    /// Croasdale's breaking load of level ice on a sloping structure: 2-D on a wide slope, or 3-D on a cone (ISO 19906).
     Croasdale(cmd_croasdale::CroasdaleArgs),
     /// Riska's level-ice resistance (Finnish-Swedish Ice Class Rules), a second empirical reference.
     Riska(cmd_riska::RiskaArgs),
