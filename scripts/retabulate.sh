@@ -35,6 +35,7 @@ SWEEP[case2-paper-resolution/both-held]=paper-5.4-case2-both-strengths
 SWEEP[case3-compressive-strength]=paper-5.4-case3-compressive-strength; SETS[case3-compressive-strength]="ice.layers=2"
 SWEEP[case3-paper-resolution]=paper-5.4-case3-compressive-strength
 SWEEP[case3-one-stretch-coarse]=paper-5.4-case3-one-stretch;          SETS[case3-one-stretch-coarse]="ice.layers=2"
+SWEEP[case3-one-stretch-paper-resolution]=paper-5.4-case3-one-stretch
 SWEEP[scatter-track-offset]=icepd-scatter-track-offset
 
 studies=("$@")
