@@ -18,6 +18,7 @@ pub mod cmd_period;
 pub mod cmd_plot;
 pub mod cmd_riska;
 pub mod cmd_run;
+pub mod cmd_spectrum;
 pub mod cmd_sweep;
 pub mod cmd_verify;
 pub mod convergence;
@@ -69,6 +70,9 @@ pub enum Command {
     /// Load peaks of a load history (`DIR/ice_load.csv`), separated as full-scale ice-load
     /// records are (the load falls below half the smaller between two peaks).
     Peaks(cmd_peaks::PeaksArgs),
+    /// Power spectral density of a load history (`DIR/ice_load.csv`) by Welch's method, with its
+    /// standard deviation, peak frequency and mean crossing period (for vibration and fatigue).
+    Spectrum(cmd_spectrum::SpectrumArgs),
     /// Redraw a run's load-history plot (`DIR/plots/ice_load.png`) from its `ice_load.csv`.
     Plot(cmd_plot::PlotArgs),
 }
@@ -386,6 +390,7 @@ fn run_in_pool(cli: Cli) -> Result<()> {
         Command::Verify(a) => cmd_verify::run(&a),
         Command::Period(a) => cmd_period::run(&a),
         Command::Peaks(a) => cmd_peaks::run(&a),
+        Command::Spectrum(a) => cmd_spectrum::run(&a),
         Command::Plot(a) => cmd_plot::run(&a),
     };
     tracing::info!(

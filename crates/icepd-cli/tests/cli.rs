@@ -907,6 +907,77 @@ fn peaks_lists_the_impacts_of_a_load_history_and_checks_the_separation() {
 }
 
 #[test]
+fn spectrum_puts_a_history_s_variance_at_its_frequencies_and_keeps_earlier_files() {
+    let d = scratch("spectrum");
+    // 40 s every 5 ms: a 5 kN sine at 0.5 Hz and a 1 kN one at 20 Hz on a 20 kN mean.
+    let mut csv = String::from("t_s,fx_n,resistance_n\n");
+    let tau = 2.0 * std::f64::consts::PI;
+    for i in 0..8000 {
+        let t = 0.005 * i as f64;
+        let r = 2e4 + 5e3 * (tau * 0.5 * t).sin() + 1e3 * (tau * 20.0 * t).sin();
+        csv.push_str(&format!("{t},{},{r}\n", -r));
+    }
+    std::fs::write(d.join("ice_load.csv"), csv).unwrap();
+    let args = ["spectrum", "ice_load.csv", "--segment-s", "8", "--json"];
+    let (code, out, err) = icepd(&args, &d);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).expect("JSON");
+    let m = &v["spectrum"]["moments"];
+    // Variance A²/2 of each sine: 12.5·10⁶ + 0.5·10⁶ N².
+    let m0 = m["m0"].as_f64().unwrap();
+    assert!((m0 - 13e6).abs() < 0.02 * 13e6, "{m}");
+    assert!(
+        (m["peak_frequency_hz"].as_f64().unwrap() - 0.5).abs() < 0.13,
+        "{m}"
+    );
+    // Below 5 Hz only the slow sine: its variance and its 2 s period.
+    let (code, out, err) = icepd(&[&args[..], &["--max-hz", "5"]].concat(), &d);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).expect("JSON");
+    let m = &v["spectrum"]["moments"];
+    assert!(
+        (m["m0"].as_f64().unwrap() - 12.5e6).abs() < 0.02 * 12.5e6,
+        "{m}"
+    );
+    assert!(
+        (m["mean_crossing_period_s"].as_f64().unwrap() - 2.0).abs() < 0.05,
+        "{m}"
+    );
+    // The CSV and the picture are written, and never overwritten.
+    let write = [
+        "spectrum",
+        "ice_load.csv",
+        "--csv",
+        "psd.csv",
+        "--png",
+        "psd.png",
+    ];
+    let (code, _, err) = icepd(&write, &d);
+    assert_eq!(code, 0, "{err}");
+    let table = std::fs::read_to_string(d.join("psd.csv")).unwrap();
+    assert!(table.starts_with("f_hz,psd\n") && table.lines().count() > 100);
+    assert!(std::fs::metadata(d.join("psd.png")).unwrap().len() > 1000);
+    let (code, _, err) = icepd(&write, &d);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("--csv psd.csv") && err.contains("exists"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read_to_string(d.join("psd.csv")).unwrap(), table);
+    for (flag, value, range) in [
+        ("--segment-s", "100", "8 samples"),
+        ("--segment-s", "0", "positive"),
+        ("--max-hz", "0.01", "resolution"),
+    ] {
+        let (code, _, err) = icepd(&["spectrum", "ice_load.csv", flag, value], &d);
+        assert_eq!(code, 2, "{flag} {value}: {err}");
+        for s in [flag, value, range] {
+            assert!(err.contains(s), "{flag} {value}: '{s}' not in {err}");
+        }
+    }
+}
+
+#[test]
 fn plot_redraws_a_load_history_and_names_a_missing_file() {
     let d = scratch("plot");
     let mut csv = String::from("t_s,fx_n,fy_n,fz_n,resistance_n\n");

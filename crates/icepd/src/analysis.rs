@@ -1,7 +1,8 @@
 //! Analysis of results: fragments (connected components of intact bonds), load statistics,
-//! the dominant period of a load history and its load peaks.
+//! the dominant period of a load history, its load peaks and its spectrum.
 
 pub mod panels;
+pub mod spectrum;
 
 use crate::bonds::PdBody;
 
