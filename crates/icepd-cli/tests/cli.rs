@@ -898,6 +898,37 @@ fn peaks_lists_the_impacts_of_a_load_history_and_checks_the_separation() {
     assert_eq!(code, 0);
     let v: serde_json::Value = serde_json::from_str(out.trim()).expect("JSON");
     assert_eq!(v["count"].as_u64(), Some(0), "{v}");
+    // Over an hour: five equal excesses of 32 kN over a 20 kN threshold in the 9.49 s from
+    // first contact, so α = 32 kN and the Gumbel mode is 20 kN + α ln(5 · 3600 / 9.49).
+    let (code, out, err) = icepd(
+        &[
+            "peaks",
+            "ice_load.csv",
+            "--threshold-n",
+            "2e4",
+            "--exposure-s",
+            "3600",
+            "--json",
+        ],
+        &d,
+    );
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).expect("JSON");
+    let e = &v["extreme"];
+    let alpha = e["alpha_n"].as_f64().unwrap();
+    assert!((alpha - 3.2e4).abs() < 10.0, "{e}");
+    let mode = 2e4 + alpha * (5.0f64 * 3600.0 / 9.49).ln();
+    assert!(
+        (e["most_probable_n"].as_f64().unwrap() - mode).abs() < 1.0,
+        "{e}"
+    );
+    assert!(e["excess_cv"].as_f64().unwrap() < 0.01, "{e}");
+    let (code, _, err) = icepd(&["peaks", "ice_load.csv", "--exposure-s", "1"], &d);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("--exposure-s 1") && err.contains("interval"),
+        "{err}"
+    );
     let (code, _, err) = icepd(&["peaks", "ice_load.csv", "--separation", "1.5"], &d);
     assert_eq!(code, 2, "{err}");
     assert!(
