@@ -179,6 +179,8 @@ pub fn check(a: &CheckArgs) -> Result<()> {
         v["estimated_wall_s"] = serde_json::json!(est_s);
         v["estimated_wall_range_s"] = serde_json::json!([lo_s, hi_s]);
         v["probe_ms_per_step"] = serde_json::json!(1e3 * probe_s);
+        v["load_row_s"] = serde_json::json!(r.dt_s * s.run.load_every as f64);
+        v["lattice_line_hz"] = serde_json::json!(r.speed_m_per_s / r.dx_m);
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
         println!("scenario: {}", s.title);
@@ -220,6 +222,15 @@ pub fn check(a: &CheckArgs) -> Result<()> {
         println!(
             "time step: {:.4e} s (stable limit {:.4e} s); {} steps for {} s",
             r.dt_s, r.stable_dt_s, r.steps, s.run.duration_s
+        );
+        let row_s = r.dt_s * s.run.load_every as f64;
+        println!(
+            "load rows: every {} steps ({:.3} ms, spectrum to {:.1} Hz); the structure passes a lattice column every {:.4} s: a line at v/dx = {:.2} Hz in the load's spectrum, the lattice's, not the ice's (`icepd spectrum --max-hz`)",
+            s.run.load_every,
+            1e3 * row_s,
+            0.5 / row_s,
+            r.dx_m / r.speed_m_per_s,
+            r.speed_m_per_s / r.dx_m
         );
         println!(
             "memory estimate: {:.1} MB; estimated wall time: {:.0} s on {} threads, {:.0}–{:.0} s ({:.3} ms/step measured now on the intact sheet; whole runs take {}–{}× that)",

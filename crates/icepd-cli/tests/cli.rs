@@ -1211,6 +1211,10 @@ fn run_and_check_take_settings_and_name_a_bad_key() {
     // The demo's 0.75 m sheet with 2 particles through it instead of 3.
     assert_eq!(v["lattice"][2].as_u64(), Some(2), "{v}");
     assert_eq!(v["dx_m"].as_f64(), Some(0.375));
+    // The line the lattice puts in the load's spectrum: the structure passing a column, v/dx.
+    let speed = v["speed_m_per_s"].as_f64().unwrap();
+    let line = v["lattice_line_hz"].as_f64().unwrap();
+    assert!((line - speed / 0.375).abs() < 1e-12, "{v}");
     let (code, _, err) = icepd(&["run", "--set", "water.bouyancy=hydrostatic"], &d);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("water.bouyancy"), "{err}");
