@@ -60,6 +60,22 @@ pub fn window_mean(ts: &[f64], ys: &[f64], t0: f64, t1: f64) -> f64 {
     }
 }
 
+/// Sample standard deviation of the samples of `ys` in the window [t0, t1] (n − 1 in the
+/// denominator); NaN with fewer than two.
+pub fn window_std(ts: &[f64], ys: &[f64], t0: f64, t1: f64) -> f64 {
+    let v: Vec<f64> = ts
+        .iter()
+        .zip(ys)
+        .filter(|(t, _)| **t >= t0 && **t <= t1)
+        .map(|(_, y)| *y)
+        .collect();
+    if v.len() < 2 {
+        return f64::NAN;
+    }
+    let mean = v.iter().sum::<f64>() / v.len() as f64;
+    (v.iter().map(|y| (y - mean).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
+}
+
 /// The magnitude |F| of the ice load (Eq. 11's vector: resistance, lateral and vertical
 /// together) over a load history whose rows are the load averaged over their interval, as
 /// `ice_load.csv` holds it.
@@ -289,6 +305,15 @@ pub fn peak_summary(ts: &[f64], ys: &[f64], t0: f64, t1: f64) -> PeakSummary {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn window_std_is_the_sample_standard_deviation_inside_the_window() {
+        let ts = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0];
+        let ys = [100.0, 2.0, 4.0, 4.0, 6.0, -100.0];
+        // 2, 4, 4, 6: mean 4, squares 4 + 0 + 0 + 4 over 3.
+        assert!((window_std(&ts, &ys, 1.0, 4.0) - (8.0f64 / 3.0).sqrt()).abs() < 1e-12);
+        assert!(window_std(&ts, &ys, 1.0, 1.5).is_nan());
+    }
 
     #[test]
     fn load_magnitude_of_known_vectors() {

@@ -150,6 +150,21 @@ fn cylinder_pushed_through_a_sheet_breaks_it_and_meets_resistance() {
         (engaged - sum / n as f64).abs() <= 1e-9 * engaged.abs(),
         "{engaged}"
     );
+    // Its standard deviation, from the same rows.
+    let mut squares = 0.0;
+    for line in csv.lines().skip(1) {
+        let cols: Vec<f64> = line.split(',').map(|c| c.parse().unwrap()).collect();
+        if cols[0] >= e0 && cols[0] <= e1 {
+            squares += (-cols[1] - engaged).powi(2);
+        }
+    }
+    let sd = (squares / (n - 1) as f64).sqrt();
+    let got = summary.resistance_std_engaged_n.unwrap();
+    assert!(
+        sd > 0.0 && (got - sd).abs() <= 1e-9 * sd,
+        "{got} against {sd}"
+    );
+    assert!(summary.resistance_std_n > 0.0);
     // The resistance peaks: above the window's mean, within the window, no larger than the
     // largest single-step load (each row is a mean over its interval).
     let peaks = &summary.resistance_peaks;

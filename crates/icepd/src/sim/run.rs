@@ -11,6 +11,12 @@ pub struct RunSummary {
     /// Mean longitudinal resistance (N) over the icebreaking window.
     pub mean_resistance_n: f64,
     pub max_resistance_n: f64,
+    /// Standard deviation of the resistance over `mean_window_s` (N), from the rows of
+    /// `ice_load.csv` (each the mean over `run.load_every` steps): with the mean, what an ice
+    /// tank reports of a resistance record.
+    pub resistance_std_n: f64,
+    /// The same over `engaged_window_s` (N).
+    pub resistance_std_engaged_n: Option<f64>,
     pub mean_lateral_n: f64,
     pub mean_vertical_n: f64,
     /// Largest upward vertical load of a step (N); 0 if the load never points up.
@@ -868,6 +874,9 @@ fn finish_summary(
         physics_revision: crate::PHYSICS_REVISION,
         mean_resistance_n: analysis::window_mean(&st.ts, &res_series, w0, w1),
         max_resistance_n: st.max_res,
+        resistance_std_n: analysis::window_std(&st.ts, &res_series, w0, w1),
+        resistance_std_engaged_n: engaged
+            .map(|[a, b]| analysis::window_std(&st.ts, &res_series, a, b)),
         mean_lateral_n: analysis::window_mean(&st.ts, &st.fy, w0, w1),
         mean_vertical_n: analysis::window_mean(&st.ts, &st.fz, w0, w1),
         max_vertical_n: st.max_vert,
