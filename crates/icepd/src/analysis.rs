@@ -47,12 +47,7 @@ pub fn fragments(body: &PdBody) -> (Vec<u32>, Vec<usize>) {
 
 /// Mean of `ys` over samples with `ts` in [t0, t1].
 pub fn window_mean(ts: &[f64], ys: &[f64], t0: f64, t1: f64) -> f64 {
-    let v: Vec<f64> = ts
-        .iter()
-        .zip(ys)
-        .filter(|(t, _)| **t >= t0 && **t <= t1)
-        .map(|(_, y)| *y)
-        .collect();
+    let v = window_values(ts, ys, t0, t1);
     if v.is_empty() {
         f64::NAN
     } else {
@@ -60,15 +55,19 @@ pub fn window_mean(ts: &[f64], ys: &[f64], t0: f64, t1: f64) -> f64 {
     }
 }
 
-/// Sample standard deviation of the samples of `ys` in the window [t0, t1] (n − 1 in the
-/// denominator); NaN with fewer than two.
-pub fn window_std(ts: &[f64], ys: &[f64], t0: f64, t1: f64) -> f64 {
-    let v: Vec<f64> = ts
-        .iter()
+/// The samples of `ys` whose times `ts` lie in [t0, t1].
+fn window_values(ts: &[f64], ys: &[f64], t0: f64, t1: f64) -> Vec<f64> {
+    ts.iter()
         .zip(ys)
         .filter(|(t, _)| **t >= t0 && **t <= t1)
         .map(|(_, y)| *y)
-        .collect();
+        .collect()
+}
+
+/// Sample standard deviation of the samples of `ys` in the window [t0, t1] (n − 1 in the
+/// denominator); NaN with fewer than two.
+pub fn window_std(ts: &[f64], ys: &[f64], t0: f64, t1: f64) -> f64 {
+    let v = window_values(ts, ys, t0, t1);
     if v.len() < 2 {
         return f64::NAN;
     }
