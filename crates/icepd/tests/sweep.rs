@@ -635,6 +635,8 @@ fn tables_and_fits_hold_the_case_results() {
             "mean_resistance_n",
             "mean_resistance_engaged_n",
             "max_resistance_n",
+            "resistance_std_n",
+            "resistance_std_engaged_n",
             "mean_vertical_n",
             "max_vertical_n",
             "mean_load_magnitude_n",
@@ -679,6 +681,7 @@ fn tables_and_fits_hold_the_case_results() {
         for q in [
             "mean_resistance_n",
             "max_resistance_n",
+            "resistance_std_n",
             "mean_load_magnitude_n",
             "max_load_magnitude_n",
             "wall_s",
@@ -764,6 +767,9 @@ fn tables_and_fits_hold_the_case_results() {
         );
         let mean: f64 = row[col(&rows, "mean_resistance_n")].parse().unwrap();
         assert!(mean > 1e3, "the cylinder breaks ice: mean {mean} N");
+        // The load varies about its mean: a finite, positive standard deviation.
+        let sd: f64 = row[col(&rows, "resistance_std_n")].parse().unwrap();
+        assert!(sd > 0.0 && sd.is_finite(), "resistance sd {sd} N");
         x.push(h);
         y.push(mean);
     }
@@ -904,8 +910,8 @@ fn tables_and_fits_hold_the_case_results() {
     assert_eq!(csv_rows(&out.join("sweep.csv")).len(), 3);
     std::fs::remove_dir(out.join("cases/thickness_m=0.7")).unwrap();
 
-    // A summary written before |F| was recorded: the sweep computes it from the case's
-    // ice_load.csv over the summary's windows, to the same values.
+    // A summary written before |F| and the resistance's sd were recorded: the sweep computes
+    // them from the case's ice_load.csv over the summary's windows, to the same values.
     let case = &rows[1][col(&rows, "case")];
     let path = out.join("cases").join(case).join("summary.json");
     let mut old: serde_json::Value =
@@ -915,6 +921,8 @@ fn tables_and_fits_hold_the_case_results() {
         "mean_load_magnitude_engaged_n",
         "max_load_magnitude_n",
         "resistance_peaks",
+        "resistance_std_n",
+        "resistance_std_engaged_n",
     ] {
         assert!(old.as_object_mut().unwrap().remove(k).is_some(), "{k}");
     }
@@ -928,6 +936,8 @@ fn tables_and_fits_hold_the_case_results() {
         "max_load_magnitude_n",
         "resistance_peak_count",
         "resistance_peak_interval_s",
+        "resistance_std_n",
+        "resistance_std_engaged_n",
     ] {
         let (a, b) = (&rows[1][col(&rows, q)], &again[1][col(&again, q)]);
         match (a.parse::<f64>(), b.parse::<f64>()) {

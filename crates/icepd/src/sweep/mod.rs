@@ -57,10 +57,12 @@ use std::sync::Mutex;
 use toml::{Table, Value};
 
 /// The per-case results a sweep tabulates (columns of `sweep.csv` after the varied keys).
-pub const RESULT_COLUMNS: [&str; 14] = [
+pub const RESULT_COLUMNS: [&str; 16] = [
     "mean_resistance_n",
     "mean_resistance_engaged_n",
     "max_resistance_n",
+    "resistance_std_n",
+    "resistance_std_engaged_n",
     "mean_vertical_n",
     "max_vertical_n",
     "mean_load_magnitude_n",

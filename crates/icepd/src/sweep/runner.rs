@@ -119,6 +119,12 @@ struct SummaryFields {
     #[serde(default)]
     mean_resistance_engaged_n: Option<f64>,
     max_resistance_n: Option<f64>,
+    /// Absent from summaries written before it was recorded (session 32): computed from the
+    /// case's `ice_load.csv` over the summary's windows, as the run computes it.
+    #[serde(default)]
+    resistance_std_n: Option<f64>,
+    #[serde(default)]
+    resistance_std_engaged_n: Option<f64>,
     mean_vertical_n: Option<f64>,
     max_vertical_n: Option<f64>,
     /// Absent from summaries written before it was recorded (session 16): computed from the
@@ -706,12 +712,18 @@ fn read_result(dir: &Path, case: &Case) -> Result<CaseResult, SweepError> {
     let peaks = s
         .resistance_peaks
         .or_else(|| history.as_ref().map(peaks_of));
+    let std = match s.resistance_std_n {
+        Some(whole) => [Some(whole), s.resistance_std_engaged_n],
+        None => resistance_std_from_history(dir, s.mean_window_s, s.engaged_window_s),
+    };
     Ok(CaseResult {
         case: case.name.clone(),
         values: [
             f(s.mean_resistance_n),
             f(s.mean_resistance_engaged_n),
             f(s.max_resistance_n),
+            f(std[0]),
+            f(std[1]),
             f(s.mean_vertical_n),
             f(s.max_vertical_n),
             f(magnitude.map(|m| m.mean_n)),
@@ -739,6 +751,22 @@ fn read_result(dir: &Path, case: &Case) -> Result<CaseResult, SweepError> {
             .energy
             .map_or([f64::NAN; ENERGY_COLUMNS.len()], |e| e.shares()),
     })
+}
+
+/// The resistance's standard deviation over the whole and the engaged window of a case
+/// written before the summary recorded it, from its `ice_load.csv` (`analysis::window_std`, as
+/// the run computes it); None where the history or a window is missing.
+fn resistance_std_from_history(
+    dir: &Path,
+    window: Option<[f64; 2]>,
+    engaged: Option<[f64; 2]>,
+) -> [Option<f64>; 2] {
+    let Some([t, fx]) = output::read_columns(&dir.join("ice_load.csv"), ["t_s", "fx_n"]) else {
+        return [None, None];
+    };
+    let resistance: Vec<f64> = fx.iter().map(|f| -f).collect();
+    let std = |w: Option<[f64; 2]>| w.map(|[a, b]| analysis::window_std(&t, &resistance, a, b));
+    [std(window), std(engaged)]
 }
 
 /// |F| statistics of a case written before the summary recorded them, from its

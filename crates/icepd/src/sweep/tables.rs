@@ -159,6 +159,8 @@ fn quantity_title(q: &str) -> &'static str {
         "mean_resistance_n" => "mean resistance (N)",
         "mean_resistance_engaged_n" => "engaged mean resistance (N)",
         "max_resistance_n" => "max resistance (N)",
+        "resistance_std_n" => "resistance sd (N)",
+        "resistance_std_engaged_n" => "engaged resistance sd (N)",
         "mean_vertical_n" => "mean vertical (N)",
         "max_vertical_n" => "max vertical (N)",
         "mean_load_magnitude_n" => "mean load magnitude (N)",
@@ -175,9 +177,10 @@ fn quantity_title(q: &str) -> &'static str {
 }
 
 /// The results `sweep.md` shows after the comparisons with the formulas and references.
-const MD_QUANTITIES: [&str; 9] = [
+const MD_QUANTITIES: [&str; 10] = [
     "mean_resistance_engaged_n",
     "max_resistance_n",
+    "resistance_std_engaged_n",
     "mean_vertical_n",
     "max_vertical_n",
     "mean_load_magnitude_engaged_n",
