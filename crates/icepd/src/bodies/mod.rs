@@ -12,6 +12,7 @@
 mod axisym;
 mod bow;
 mod config;
+pub mod mesh;
 mod sampling;
 
 pub use axisym::{Cone, ConeBreaking, Sphere, VerticalCylinder};
