@@ -2,6 +2,8 @@
 use crate::{flag_out_of_range, input_error, Interrupted};
 use anyhow::{Context, Result};
 use clap::Args;
+use icepd::bodies::mesh::MeshBody;
+use icepd::bodies::{Geometry, Shape, ShapeConfig};
 use icepd::checkpoint;
 use icepd::output::folder::{self, ResultKind};
 use icepd::record::{machine_memory_bytes, peak_rss_bytes, RunInfo};
@@ -73,8 +75,12 @@ pub fn load(path: Option<&Path>) -> Result<(Scenario, String)> {
 pub fn load_with(path: Option<&Path>, sets: &[String]) -> Result<(Scenario, String)> {
     let (text, name) = match path {
         Some(p) => (
-            std::fs::read_to_string(p)
-                .map_err(|e| input_error(format!("cannot read scenario {}: {e}", p.display())))?,
+            icepd::scenario::with_paths_from(
+                &std::fs::read_to_string(p).map_err(|e| {
+                    input_error(format!("cannot read scenario {}: {e}", p.display()))
+                })?,
+                p.parent().unwrap_or(Path::new("")),
+            ),
             p.file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_else(|| "run".into()),
@@ -168,6 +174,14 @@ pub(crate) fn probe_step_s(sim: &mut Simulation) -> f64 {
     t.elapsed().as_secs_f64() / n as f64
 }
 
+/// The mesh file and shape of a scenario whose structure is a mesh.
+fn mesh_of<'a>(s: &Scenario, sim: &'a Simulation) -> Option<(String, &'a MeshBody)> {
+    match (&s.structure.shape, &sim.structure.shape) {
+        (ShapeConfig::Mesh(c), Shape::Mesh(m)) => Some((c.file.display().to_string(), m)),
+        _ => None,
+    }
+}
+
 pub fn check(a: &CheckArgs) -> Result<()> {
     let (s, _) = load_with(a.scenario.as_deref(), &a.set)?;
     let mut sim = preflight(&s, &shown_name(a.scenario.as_deref()), a.force)?;
@@ -181,6 +195,19 @@ pub fn check(a: &CheckArgs) -> Result<()> {
         v["probe_ms_per_step"] = serde_json::json!(1e3 * probe_s);
         v["load_row_s"] = serde_json::json!(r.dt_s * s.run.load_every as f64);
         v["lattice_line_hz"] = serde_json::json!(r.speed_m_per_s / r.dx_m);
+        if let Some((file, m)) = mesh_of(&s, &sim) {
+            let (lo, hi) = m.mesh.bounding_box();
+            v["mesh"] = serde_json::json!({
+                "file": file,
+                "triangles": m.mesh.triangle_count(),
+                "vertices": m.mesh.vertex_count(),
+                "volume_m3": m.mesh.volume(),
+                "area_m2": m.mesh.area(),
+                "box_m": [lo.to_array(), hi.to_array()],
+                "turned_outward": m.mesh.was_flipped(),
+                "waterline_entrance_m": m.waterline_entrance_m,
+            });
+        }
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
         println!("scenario: {}", s.title);
@@ -198,6 +225,25 @@ pub fn check(a: &CheckArgs) -> Result<()> {
             "structure: {} particles, starts at x = {:.3} m, speed {:.4} m/s, reaches the ice at t = {:.3} s",
             r.structure_particles, r.structure_start_x_m, r.speed_m_per_s, r.reaches_ice_at_s
         );
+        if let Some((file, m)) = mesh_of(&s, &sim) {
+            let (lo, hi) = m.mesh.bounding_box();
+            let f = |v: [f64; 3]| format!("({:.3}, {:.3}, {:.3})", v[0], v[1], v[2]);
+            println!(
+                "mesh: {file}: {} triangles, {} vertices, volume {:.4} m³, area {:.4} m², box {} – {} m in the body frame, waterline entrance {:.3} m{}",
+                m.mesh.triangle_count(),
+                m.mesh.vertex_count(),
+                m.mesh.volume(),
+                m.mesh.area(),
+                f(lo.to_array()),
+                f(hi.to_array()),
+                m.waterline_entrance_m,
+                if m.mesh.was_flipped() {
+                    "; its triangles were wound inward and are turned outward"
+                } else {
+                    ""
+                }
+            );
+        }
         println!(
             "fixed edges: {}",
             describe_clearance(&r.fixed_edge_clearance)

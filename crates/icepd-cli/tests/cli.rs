@@ -1666,3 +1666,83 @@ fn attainable_speed_is_where_thrust_meets_resistance() {
     assert_eq!(code, 0, "{err}");
     assert!(std::fs::metadata(d.join("new.png")).unwrap().len() > 1000);
 }
+
+#[test]
+fn a_mesh_structure_is_found_from_its_scenario_s_folder_and_described_by_check() {
+    let d = scratch("mesh");
+    std::fs::create_dir_all(d.join("hulls")).unwrap();
+    std::fs::create_dir_all(d.join("cases")).unwrap();
+    // A 2 × 2 × 4 m box, its front face on the body origin, written in millimetres.
+    let tris = icepd::bodies::mesh::box_triangles(
+        glam::DVec3::new(-2000.0, -1000.0, -2000.0),
+        glam::DVec3::new(0.0, 1000.0, 2000.0),
+    );
+    std::fs::write(
+        d.join("hulls/box.stl"),
+        icepd::bodies::mesh::write_binary_stl(&tris),
+    )
+    .unwrap();
+    let scenario = icepd_cli::cmd_run::DEMO_TOML.to_string();
+    let start = scenario
+        .find("[structure.shape]")
+        .expect("demo has a shape");
+    let end = scenario[start..]
+        .find("\n[")
+        .map_or(scenario.len(), |e| start + e + 1);
+    let text = format!(
+        "{}[structure.shape]\nkind = \"mesh\"\nfile = \"../hulls/box.stl\"\nscale = 0.001\n{}",
+        &scenario[..start],
+        &scenario[end..]
+    );
+    std::fs::write(d.join("cases/box.toml"), &text).unwrap();
+    // Run from the folder above: the path is the scenario's, not the working directory's.
+    let (code, out, err) = icepd(&["check", "cases/box.toml", "--json"], &d);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).expect("JSON");
+    let m = &v["mesh"];
+    assert_eq!(m["triangles"].as_u64(), Some(12), "{v}");
+    assert_eq!(m["vertices"].as_u64(), Some(8));
+    assert!(
+        (m["volume_m3"].as_f64().unwrap() - 16.0).abs() < 1e-9,
+        "{m}"
+    );
+    assert!((m["area_m2"].as_f64().unwrap() - 40.0).abs() < 1e-9, "{m}");
+    assert_eq!(m["waterline_entrance_m"].as_f64(), Some(2.0));
+    assert!(
+        std::path::Path::new(m["file"].as_str().unwrap()).is_absolute(),
+        "{m}"
+    );
+    let (code, out, err) = icepd(&["check", "cases/box.toml"], &d);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("mesh: ") && out.contains("12 triangles"),
+        "{out}"
+    );
+    // A sweep on that base finds it too.
+    std::fs::write(
+        d.join("sw.toml"),
+        "base = \"cases/box.toml\"\n[vary]\nice.thickness_m = [0.5, 0.75]\n",
+    )
+    .unwrap();
+    let sweep = icepd::sweep::Sweep::load(&d.join("sw.toml")).expect("sweep loads");
+    for case in &sweep.cases {
+        match &case.scenario.structure.shape {
+            icepd::bodies::ShapeConfig::Mesh(c) => assert!(c.file.is_absolute()),
+            other => panic!("{other:?}"),
+        }
+    }
+    // A mesh with a hole: exit code 2, the key, the file and what is wrong.
+    std::fs::write(
+        d.join("hulls/box.stl"),
+        icepd::bodies::mesh::write_binary_stl(&tris[1..]),
+    )
+    .unwrap();
+    let (code, _, err) = icepd(&["check", "cases/box.toml"], &d);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("structure.shape.file")
+            && err.contains("box.stl")
+            && err.contains("not closed"),
+        "{err}"
+    );
+}

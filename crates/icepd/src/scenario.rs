@@ -395,6 +395,41 @@ impl Default for RunConfig {
     }
 }
 
+/// Makes a relative mesh file (`structure.shape.file` of `kind = "mesh"`) absolute against
+/// `dir`, the folder of the scenario file, so that a scenario finds its mesh from any working
+/// directory, and its resolved scenario (and a resume from it) names the same file. Text
+/// without a relative mesh path, or that does not parse, is returned as it is (so its errors
+/// keep their line numbers).
+pub fn with_paths_from(text: &str, dir: &std::path::Path) -> String {
+    let Ok(mut doc) = text.parse::<toml::Table>() else {
+        return text.to_string();
+    };
+    let Some(shape) = doc
+        .get_mut("structure")
+        .and_then(|s| s.get_mut("shape"))
+        .and_then(|s| s.as_table_mut())
+    else {
+        return text.to_string();
+    };
+    if shape.get("kind").and_then(|k| k.as_str()) != Some("mesh") {
+        return text.to_string();
+    }
+    let Some(file) = shape.get("file").and_then(|f| f.as_str()) else {
+        return text.to_string();
+    };
+    let path = std::path::Path::new(file);
+    if path.is_absolute() {
+        return text.to_string();
+    }
+    let joined = dir.join(path);
+    let absolute = std::path::absolute(&joined).unwrap_or(joined);
+    shape.insert(
+        "file".into(),
+        toml::Value::String(absolute.to_string_lossy().into_owned()),
+    );
+    toml::to_string(&doc).unwrap_or_else(|_| text.to_string())
+}
+
 impl Scenario {
     /// Parses and validates a scenario. Errors carry the line: of the syntax or type error, or
     /// of the key that failed validation.
@@ -436,9 +471,19 @@ impl Scenario {
     ///
     /// The hash covers [`crate::PHYSICS_REVISION`] too: a checkpoint written by code with
     /// other physics is not resumed.
+    ///
+    /// A mesh structure's file is hashed by its content too: a checkpoint is not resumed
+    /// against an edited mesh of the same name.
     pub fn physics_hash(&self) -> u64 {
+        let mesh = match &self.structure.shape {
+            ShapeConfig::Mesh(m) => match std::fs::read(&m.file) {
+                Ok(bytes) => format!("\nmesh content {:016x}", fnv1a64(&bytes)),
+                Err(e) => format!("\nmesh unreadable: {e}"),
+            },
+            _ => String::new(),
+        };
         let text = format!(
-            "physics revision {}\n{}",
+            "physics revision {}\n{}{mesh}",
             crate::PHYSICS_REVISION,
             self.physics_toml()
         );

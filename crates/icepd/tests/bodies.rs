@@ -659,7 +659,10 @@ fn validation_names_key_value_and_range() {
     let mut c = ShipBowConfig::paper();
     c.draught_m = 7.5; // the ship's draught does not fit the 7.0 m model
     let e: BodyConfigError = c.validate().unwrap_err();
-    assert_eq!((e.shape, e.key, e.value), ("ship_bow", "draught_m", 7.5));
+    assert_eq!(
+        (e.shape, e.key, e.value.clone()),
+        ("ship_bow", "draught_m", "7.5".to_string())
+    );
     let msg = e.to_string();
     println!("{msg}");
     assert!(
@@ -688,7 +691,10 @@ fn validation_names_key_value_and_range() {
     }
     .validate()
     .unwrap_err();
-    assert_eq!((e.shape, e.key, e.value), ("cone", "waterline_z_m", 2.5));
+    assert_eq!(
+        (e.shape, e.key, e.value.clone()),
+        ("cone", "waterline_z_m", "2.5".to_string())
+    );
     assert!(e.to_string().contains("height_m = 2"), "{e}");
     let e = SphereConfig { radius_m: 0.0 }.validate().unwrap_err();
     assert_eq!(

@@ -8,7 +8,8 @@
 //!
 //! Optional keys without a fixed default and keys not written while at their default are set
 //! in the `FULL` scenarios, so that the resolved TOML has them too. A new optional key, or a
-//! new shape kind, must be added there.
+//! new shape kind, must be added there (the mesh kind, which reads a file, in
+//! `mesh_scenarios`).
 use icepd::scenario::Scenario;
 use toml::{Table, Value};
 
@@ -283,11 +284,41 @@ fn doc() -> String {
     std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"))
 }
 
+/// The mesh kind reads a file: a 2 × 2 × 2 m box written for these tests, then a minimal
+/// scenario (the file only) and one with every mesh key.
+fn mesh_scenarios() -> [(&'static str, String); 2] {
+    let dir = std::env::temp_dir().join(format!("icepd-test-reference-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("box.stl");
+    let tris = icepd::bodies::mesh::box_triangles(
+        glam::DVec3::new(-2.0, -1.0, -1.0),
+        glam::DVec3::new(0.0, 1.0, 1.0),
+    );
+    std::fs::write(&file, icepd::bodies::mesh::write_binary_stl(&tris)).unwrap();
+    let text = |extra: &str| {
+        format!(
+            "[ice]\nlength_m = 6.0\nwidth_m = 6.0\nthickness_m = 0.4\n[structure]\nspeed_kn = 2.0\n\
+             [structure.shape]\nkind = \"mesh\"\nfile = \"{}\"\n{extra}",
+            file.display()
+        )
+    };
+    [
+        ("mesh", text("")),
+        (
+            "mesh",
+            text("scale = 1.0\noffset_m = [0.0, 0.0, 0.0]\nwaterline_entrance_m = 1.5\n"),
+        ),
+    ]
+}
+
 fn all_keys() -> Vec<Key> {
+    let meshes = mesh_scenarios();
     MINIMAL
         .iter()
         .chain(FULL.iter())
-        .flat_map(|(kind, text)| resolved_keys(kind, text))
+        .map(|(kind, text)| (*kind, text.to_string()))
+        .chain(meshes)
+        .flat_map(|(kind, text)| resolved_keys(kind, &text))
         .collect()
 }
 
@@ -360,8 +391,13 @@ fn same(a: &Value, b: &Value) -> bool {
 fn literal_defaults_match_the_code() {
     let rows = rows(&doc());
     let mut wrong = Vec::new();
-    for (kind, text) in MINIMAL {
-        for k in resolved_keys(kind, text) {
+    let [minimal_mesh, _] = mesh_scenarios();
+    let minimal = MINIMAL
+        .iter()
+        .map(|(kind, text)| (*kind, text.to_string()))
+        .chain([minimal_mesh]);
+    for (kind, text) in minimal {
+        for k in resolved_keys(kind, &text) {
             // The kind's own row before the shape table's.
             let Some(row) = rows
                 .iter()

@@ -2,9 +2,11 @@
 //! validation. A validated config is turned into a [`Shape`] with [`ShapeConfig::build`] or the
 //! shape's own `new`.
 
+use super::mesh::{read_stl, MeshBody, TriMesh};
 use super::{Cone, Shape, ShipBow, Sphere, VerticalCylinder};
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
 
 /// A rejected body parameter: which shape and key, the value given and the allowed range.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -14,17 +16,22 @@ pub struct BodyConfigError {
     pub shape: &'static str,
     /// The offending key, exactly as spelled in the input.
     pub key: &'static str,
-    /// The value given.
-    pub value: f64,
+    /// The value given, as written (a number, or a mesh's file name in quotes).
+    pub value: String,
     /// The allowed range, with any bound that depends on other keys evaluated.
     pub allowed: String,
 }
 
-fn err(shape: &'static str, key: &'static str, value: f64, allowed: String) -> BodyConfigError {
+fn err(
+    shape: &'static str,
+    key: &'static str,
+    value: impl std::fmt::Display,
+    allowed: String,
+) -> BodyConfigError {
     BodyConfigError {
         shape,
         key,
-        value,
+        value: value.to_string(),
         allowed,
     }
 }
@@ -215,6 +222,71 @@ impl SphereConfig {
     }
 }
 
+/// A closed triangle mesh read from an STL file (binary or ASCII): a hull from its lines, a
+/// platform leg. Its coordinates, times `scale` plus `offset_m`, are the body frame (x forward,
+/// z up, the origin on the nominal waterline), as for the other shapes; see [`TriMesh`] for
+/// what the mesh must be (closed, consistently oriented).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeshConfig {
+    /// The STL file. A relative path is taken from the scenario file's folder
+    /// (`scenario::with_paths_from`; the resolved scenario records it absolute).
+    pub file: PathBuf,
+    /// Multiplies the file's coordinates into metres (0.001 for a file in millimetres).
+    #[serde(default = "unit_scale")]
+    pub scale: f64,
+    /// Added to the scaled coordinates (m): moves the body origin onto the waterline.
+    #[serde(default)]
+    pub offset_m: [f64; 3],
+    /// Length from the foremost point aft over which the structure's waterline reaches its full
+    /// breadth (m), for the engaged window; default: the mesh's length along x.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub waterline_entrance_m: Option<f64>,
+}
+
+fn unit_scale() -> f64 {
+    1.0
+}
+
+impl MeshConfig {
+    /// Checks the numbers (the file is read by [`MeshConfig::build`]).
+    pub fn validate(&self) -> Result<(), BodyConfigError> {
+        const S: &str = "mesh";
+        positive(S, "scale", self.scale)?;
+        if let Some(&bad) = self.offset_m.iter().find(|c| !c.is_finite()) {
+            return Err(err(S, "offset_m", bad, "finite components (m)".into()));
+        }
+        if let Some(w) = self.waterline_entrance_m {
+            positive(S, "waterline_entrance_m", w)?;
+        }
+        Ok(())
+    }
+
+    /// Reads, checks and places the mesh; a file that cannot be read or is not a closed mesh
+    /// is an error naming `file`, its path and what is wrong.
+    pub fn build(&self) -> Result<MeshBody, BodyConfigError> {
+        self.validate()?;
+        let shown = format!("\"{}\"", self.file.display());
+        let fail = |e: super::mesh::MeshError| {
+            err(
+                "mesh",
+                "file",
+                &shown,
+                format!("a closed STL mesh; this one: {e}"),
+            )
+        };
+        let bytes = std::fs::read(&self.file)
+            .map_err(|e| fail(super::mesh::MeshError::Read(e.to_string())))?;
+        let corners: Vec<[DVec3; 3]> = read_stl(&bytes)
+            .map_err(fail)?
+            .into_iter()
+            .map(|t| t.map(|v| v * self.scale + DVec3::from_array(self.offset_m)))
+            .collect();
+        let mesh = TriMesh::new(&corners).map_err(fail)?;
+        Ok(MeshBody::new(mesh, self.waterline_entrance_m))
+    }
+}
+
 /// Any shape, tagged by `kind` in the input, e.g. `kind = "ship_bow"`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
@@ -223,15 +295,18 @@ pub enum ShapeConfig {
     VerticalCylinder(VerticalCylinderConfig),
     Cone(ConeConfig),
     Sphere(SphereConfig),
+    Mesh(MeshConfig),
 }
 
 impl ShapeConfig {
+    /// Checks every key; a mesh is read and checked too (closed, oriented).
     pub fn validate(&self) -> Result<(), BodyConfigError> {
         match self {
             Self::ShipBow(c) => c.validate(),
             Self::VerticalCylinder(c) => c.validate(),
             Self::Cone(c) => c.validate(),
             Self::Sphere(c) => c.validate(),
+            Self::Mesh(c) => c.build().map(|_| ()),
         }
     }
 
@@ -242,6 +317,7 @@ impl ShapeConfig {
             Self::VerticalCylinder(c) => Shape::VerticalCylinder(VerticalCylinder::new(c)?),
             Self::Cone(c) => Shape::Cone(Cone::new(c)?),
             Self::Sphere(c) => Shape::Sphere(Sphere::new(c)?),
+            Self::Mesh(c) => Shape::Mesh(c.build()?),
         })
     }
 }

@@ -32,12 +32,20 @@ pub enum MeshError {
          between vertices at {a:?} and {b:?} m); close it (a hull open at its aft cut or deck \
          needs a face there)"
     )]
-    Open { count: usize, a: [f64; 3], b: [f64; 3] },
+    Open {
+        count: usize,
+        a: [f64; 3],
+        b: [f64; 3],
+    },
     #[error(
         "the triangles are not consistently oriented: {count} edges are traversed in the same \
          direction by both their triangles (the first between vertices at {a:?} and {b:?} m)"
     )]
-    Orientation { count: usize, a: [f64; 3], b: [f64; 3] },
+    Orientation {
+        count: usize,
+        a: [f64; 3],
+        b: [f64; 3],
+    },
     #[error("a coordinate is not finite")]
     NotFinite,
 }
@@ -349,10 +357,11 @@ impl TriMesh {
         if order.len() <= LEAF_TRIANGLES {
             return me;
         }
-        let (clo, chi) = order.iter().fold(
-            (DVec3::INFINITY, DVec3::NEG_INFINITY),
-            |(l, h), &t| (l.min(centroid[t as usize]), h.max(centroid[t as usize])),
-        );
+        let (clo, chi) = order
+            .iter()
+            .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(l, h), &t| {
+                (l.min(centroid[t as usize]), h.max(centroid[t as usize]))
+            });
         let e = chi - clo;
         let axis = if e.x >= e.y && e.x >= e.z {
             0
@@ -456,6 +465,49 @@ impl TriMesh {
             .collect();
         TriMesh::new(&tris)
     }
+}
+
+/// A mesh as a structure: the mesh and the waterline entrance length the engaged window uses.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeshBody {
+    pub mesh: TriMesh,
+    /// Length from the foremost point aft over which the waterline reaches its full breadth
+    /// (m): as given, else the mesh's length along x.
+    pub waterline_entrance_m: f64,
+}
+
+impl MeshBody {
+    pub fn new(mesh: TriMesh, waterline_entrance_m: Option<f64>) -> MeshBody {
+        let (lo, hi) = mesh.bounding_box();
+        MeshBody {
+            waterline_entrance_m: waterline_entrance_m.unwrap_or(hi.x - lo.x),
+            mesh,
+        }
+    }
+}
+
+/// The 12 triangles of the box [lo, hi], outward.
+pub fn box_triangles(lo: DVec3, hi: DVec3) -> Vec<[DVec3; 3]> {
+    let c = |i: usize| {
+        DVec3::new(
+            if i & 1 == 0 { lo.x } else { hi.x },
+            if i & 2 == 0 { lo.y } else { hi.y },
+            if i & 4 == 0 { lo.z } else { hi.z },
+        )
+    };
+    // Quads (counter-clockwise seen from outside).
+    let quads = [
+        [0, 2, 3, 1], // z = lo
+        [4, 5, 7, 6], // z = hi
+        [0, 1, 5, 4], // y = lo
+        [2, 6, 7, 3], // y = hi
+        [0, 4, 6, 2], // x = lo
+        [1, 3, 7, 5], // x = hi
+    ];
+    quads
+        .iter()
+        .flat_map(|q| [[c(q[0]), c(q[1]), c(q[2])], [c(q[0]), c(q[2]), c(q[3])]])
+        .collect()
 }
 
 fn box_distance2(p: DVec3, lo: DVec3, hi: DVec3) -> f64 {
@@ -569,30 +621,6 @@ impl Geometry for TriMesh {
 mod tests {
     use super::*;
 
-    /// The 12 triangles of the box [lo, hi], outward.
-    fn box_triangles(lo: DVec3, hi: DVec3) -> Vec<[DVec3; 3]> {
-        let c = |i: usize| {
-            DVec3::new(
-                if i & 1 == 0 { lo.x } else { hi.x },
-                if i & 2 == 0 { lo.y } else { hi.y },
-                if i & 4 == 0 { lo.z } else { hi.z },
-            )
-        };
-        // Quads (counter-clockwise seen from outside).
-        let quads = [
-            [0, 2, 3, 1], // z = lo
-            [4, 5, 7, 6], // z = hi
-            [0, 1, 5, 4], // y = lo
-            [2, 6, 7, 3], // y = hi
-            [0, 4, 6, 2], // x = lo
-            [1, 3, 7, 5], // x = hi
-        ];
-        quads
-            .iter()
-            .flat_map(|q| [[c(q[0]), c(q[1]), c(q[2])], [c(q[0]), c(q[2]), c(q[3])]])
-            .collect()
-    }
-
     fn box_sdf(p: DVec3, lo: DVec3, hi: DVec3) -> f64 {
         let c = 0.5 * (lo + hi);
         let h = 0.5 * (hi - lo);
@@ -634,7 +662,10 @@ mod tests {
         }
         // On the surface: the face normal.
         let (d, n) = m.distance_and_normal(DVec3::new(0.3, 0.5, 0.2));
-        assert!(d.abs() < 1e-12 && (n - DVec3::Y).length() < 1e-12, "{d} {n}");
+        assert!(
+            d.abs() < 1e-12 && (n - DVec3::Y).length() < 1e-12,
+            "{d} {n}"
+        );
     }
 
     #[test]
@@ -756,7 +787,10 @@ mod tests {
             }
         }
         // Volume and area approach the sphere's from below.
-        let (v, a) = (4.0 / 3.0 * std::f64::consts::PI * r.powi(3), 4.0 * std::f64::consts::PI * r * r);
+        let (v, a) = (
+            4.0 / 3.0 * std::f64::consts::PI * r.powi(3),
+            4.0 * std::f64::consts::PI * r * r,
+        );
         assert!(m.volume() < v && m.volume() > 0.99 * v, "{}", m.volume());
         assert!(m.area() < a && m.area() > 0.99 * a, "{}", m.area());
     }

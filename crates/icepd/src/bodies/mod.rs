@@ -18,8 +18,8 @@ mod sampling;
 pub use axisym::{Cone, ConeBreaking, Sphere, VerticalCylinder};
 pub use bow::ShipBow;
 pub use config::{
-    BodyConfigError, ConeConfig, RigidBodyConfig, ShapeConfig, ShipBowConfig, SphereConfig,
-    VerticalCylinderConfig,
+    BodyConfigError, ConeConfig, MeshConfig, RigidBodyConfig, ShapeConfig, ShipBowConfig,
+    SphereConfig, VerticalCylinderConfig,
 };
 
 use glam::DVec3;
@@ -58,6 +58,7 @@ pub enum Shape {
     VerticalCylinder(VerticalCylinder),
     Cone(Cone),
     Sphere(Sphere),
+    Mesh(mesh::MeshBody),
 }
 
 impl Shape {
@@ -75,6 +76,7 @@ impl Shape {
                 c.base_radius_m + (c.top_radius_m - c.base_radius_m) * c.waterline_z_m / c.height_m
             }
             Shape::Sphere(s) => s.radius_m(),
+            Shape::Mesh(m) => m.waterline_entrance_m,
         }
     }
 
@@ -84,6 +86,7 @@ impl Shape {
             Shape::VerticalCylinder(s) => s,
             Shape::Cone(s) => s,
             Shape::Sphere(s) => s,
+            Shape::Mesh(m) => &m.mesh,
         }
     }
 }

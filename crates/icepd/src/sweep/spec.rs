@@ -124,6 +124,9 @@ impl Sweep {
                 base.display()
             ))
         })?;
+        // A mesh named relative to the base scenario is found from there.
+        let base_text =
+            crate::scenario::with_paths_from(&base_text, base.parent().unwrap_or(Path::new("")));
         // The base must be a valid scenario on its own (errors with line numbers).
         Scenario::from_toml(&base_text)
             .map_err(|e| input(format!("base scenario {}: {e}", base.display())))?;

@@ -1,0 +1,249 @@
+//! A structure read from an STL mesh (`kind = "mesh"`): against the analytic shape it
+//! approximates, in geometry and in the loads of a run, and its input errors.
+mod common;
+use common::tempdir;
+use glam::DVec3;
+use icepd::bodies::mesh::write_binary_stl;
+use icepd::bodies::{Geometry, ShapeConfig};
+use icepd::scenario::{with_paths_from, Scenario};
+use std::f64::consts::PI;
+
+const RADIUS: f64 = 0.8;
+const HEIGHT: f64 = 4.0;
+const SIDES: usize = 192;
+
+/// A vertical cylinder as a closed prism of `SIDES` faces, its corners on the circle, centred
+/// on the body origin (as the analytic cylinder with the waterline at half its height).
+fn prism() -> Vec<[DVec3; 3]> {
+    let (zb, zt) = (-0.5 * HEIGHT, 0.5 * HEIGHT);
+    let c = |k: usize, z: f64| {
+        let a = 2.0 * PI * (k % SIDES) as f64 / SIDES as f64;
+        DVec3::new(RADIUS * a.cos(), RADIUS * a.sin(), z)
+    };
+    let mut t = Vec::new();
+    for k in 0..SIDES {
+        let (b0, b1, t0, t1) = (c(k, zb), c(k + 1, zb), c(k, zt), c(k + 1, zt));
+        t.push([b0, b1, t1]);
+        t.push([b0, t1, t0]);
+        t.push([DVec3::new(0.0, 0.0, zb), b1, b0]);
+        t.push([DVec3::new(0.0, 0.0, zt), t0, t1]);
+    }
+    t
+}
+
+fn scenario(shape: &str, duration: f64) -> String {
+    format!(
+        r#"
+title = "mesh test"
+[ice]
+length_m = 6.0
+width_m = 6.0
+thickness_m = 0.6
+layers = 3
+[structure]
+speed_m_per_s = 2.0
+start_gap_m = 0.05
+[structure.shape]
+{shape}
+[run]
+duration_s = {duration}
+snapshot_interval_s = 0.0
+vtk = false
+images = false
+"#
+    )
+}
+
+fn cylinder() -> String {
+    format!("kind = \"vertical_cylinder\"\nradius_m = {RADIUS}\nheight_m = {HEIGHT}")
+}
+
+fn mesh_at(file: &str) -> String {
+    format!("kind = \"mesh\"\nfile = \"{file}\"")
+}
+
+#[test]
+fn a_prism_mesh_has_the_cylinder_s_distance_to_within_its_sagitta() {
+    let dir = tempdir("mesh-geometry");
+    let file = dir.join("prism.stl");
+    std::fs::write(&file, write_binary_stl(&prism())).unwrap();
+    let mesh = Scenario::from_toml(&scenario(&mesh_at(file.to_str().unwrap()), 0.1))
+        .unwrap()
+        .structure
+        .shape
+        .build()
+        .unwrap();
+    let cyl = Scenario::from_toml(&scenario(&cylinder(), 0.1))
+        .unwrap()
+        .structure
+        .shape
+        .build()
+        .unwrap();
+    // The flat faces lie inside the circle by at most r (1 − cos(π/n)); f32 corners add ~1e-7.
+    let sagitta = RADIUS * (1.0 - (PI / SIDES as f64).cos()) + 1e-6;
+    let mut worst: f64 = 0.0;
+    for i in 0..40 {
+        for j in 0..40 {
+            for k in 0..10 {
+                let p = DVec3::new(
+                    -2.0 + 4.0 * i as f64 / 39.0,
+                    -2.0 + 4.0 * j as f64 / 39.0,
+                    -3.0 + 6.0 * k as f64 / 9.0,
+                );
+                let (dm, nm) = mesh.distance_and_normal(p);
+                let (dc, nc) = cyl.distance_and_normal(p);
+                worst = worst.max((dm - dc).abs());
+                assert!((dm - dc).abs() <= sagitta, "{p}: mesh {dm}, cylinder {dc}");
+                if dc.abs() > 0.05 && dc > -0.5 * RADIUS {
+                    assert!(nm.dot(nc) > 0.999, "{p}: normals {nm} vs {nc}");
+                }
+            }
+        }
+    }
+    println!("largest |d_mesh − d_cylinder| = {worst:.3e} m (sagitta {sagitta:.3e} m)");
+    // Without `waterline_entrance_m`, the entrance is the mesh's length along x.
+    assert!((mesh.waterline_entrance_m() - 2.0 * RADIUS).abs() < 1e-6);
+    assert_eq!(cyl.waterline_entrance_m(), RADIUS);
+    let (lo, hi) = mesh.bounding_box();
+    assert!(
+        (lo - DVec3::new(-RADIUS, -RADIUS, -2.0))
+            .abs()
+            .max_element()
+            < 1e-6
+    );
+    assert!((hi - DVec3::new(RADIUS, RADIUS, 2.0)).abs().max_element() < 1e-6);
+    // Its surface points: about one per spacing², on the surface (fewer on the prism's slivers,
+    // 0.026 m × 4 m, cut into n² similar slivers with n = round(√A / spacing)).
+    let pts = mesh.surface_points(0.1);
+    let area = 2.0 * PI * RADIUS * HEIGHT + 2.0 * PI * RADIUS * RADIUS;
+    let ratio = pts.len() as f64 * 0.01 / area;
+    assert!((0.7..1.3).contains(&ratio), "{} points: {ratio}", pts.len());
+    assert!(pts.iter().all(|p| mesh.signed_distance(*p).abs() < 1e-6));
+}
+
+#[test]
+fn a_cylinder_given_as_a_mesh_meets_the_cylinder_s_loads() {
+    // The same coarse sheet pushed by the analytic cylinder and by its 192-sided prism. Until
+    // the ice fractures the two loads are the same contact on surfaces 0.1 mm apart; once it
+    // breaks, rounding sends the fragments different ways, so the means agree to a few per cent.
+    let dir = tempdir("mesh-run");
+    let file = dir.join("prism.stl");
+    std::fs::write(&file, write_binary_stl(&prism())).unwrap();
+    let run = |shape: &str, name: &str| {
+        let s = Scenario::from_toml(&scenario(shape, 0.6)).unwrap();
+        icepd::sim::run(&s, &dir.join(name), |_| {}).unwrap()
+    };
+    let a = run(&cylinder(), "cylinder");
+    let b = run(
+        &format!(
+            "{}\nwaterline_entrance_m = {RADIUS}",
+            mesh_at(file.to_str().unwrap())
+        ),
+        "mesh",
+    );
+    println!(
+        "cylinder: mean {:.1} N, max {:.1} N, broken {}; mesh: mean {:.1} N, max {:.1} N, broken {}",
+        a.mean_resistance_n,
+        a.max_resistance_n,
+        a.broken_bonds,
+        b.mean_resistance_n,
+        b.max_resistance_n,
+        b.broken_bonds
+    );
+    assert!(a.mean_resistance_n > 1e3, "the cylinder meets the ice");
+    // First contact within a step: the prism's corners are the cylinder's rounded to f32.
+    assert!(
+        (a.mean_window_s[0] - b.mean_window_s[0]).abs() <= 1.5 * a.dt_s,
+        "first contact {:?} vs {:?}",
+        a.mean_window_s,
+        b.mean_window_s
+    );
+    let rel = |x: f64, y: f64| (x - y).abs() / y.abs();
+    assert!(rel(b.mean_resistance_n, a.mean_resistance_n) < 0.1);
+    assert!(rel(b.max_resistance_n, a.max_resistance_n) < 0.2);
+    assert!(
+        rel(b.broken_bonds as f64, a.broken_bonds as f64) < 0.1,
+        "{} vs {}",
+        b.broken_bonds,
+        a.broken_bonds
+    );
+    // The engaged window: one radius of travel after first contact, as given.
+    let [ea, _] = a.engaged_window_s.unwrap();
+    let [eb, _] = b.engaged_window_s.unwrap();
+    let (fa, fb) = (a.mean_window_s[0], b.mean_window_s[0]);
+    assert!(((eb - fb) - (ea - fa)).abs() < 1e-9, "{ea} {eb}");
+}
+
+#[test]
+fn a_relative_mesh_path_is_taken_from_the_scenario_s_folder() {
+    let dir = tempdir("mesh-path");
+    std::fs::write(dir.join("prism.stl"), write_binary_stl(&prism())).unwrap();
+    let text = scenario(&mesh_at("prism.stl"), 0.1);
+    let resolved = with_paths_from(&text, &dir);
+    let s = Scenario::from_toml(&resolved).unwrap();
+    match &s.structure.shape {
+        ShapeConfig::Mesh(m) => {
+            assert!(m.file.is_absolute(), "{}", m.file.display());
+            assert_eq!(
+                m.file.canonicalize().unwrap(),
+                dir.join("prism.stl").canonicalize().unwrap()
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+    // The checkpoint hash covers the file's content: an edited mesh is another run.
+    let before = s.physics_hash();
+    let mut tris = prism();
+    tris.iter_mut().flatten().for_each(|v| v.x *= 1.01);
+    std::fs::write(dir.join("prism.stl"), write_binary_stl(&tris)).unwrap();
+    assert_ne!(s.physics_hash(), before);
+    std::fs::write(dir.join("prism.stl"), write_binary_stl(&prism())).unwrap();
+    assert_eq!(s.physics_hash(), before);
+    // Text without a mesh comes back as it was (with its line numbers).
+    let plain = scenario(&cylinder(), 0.1);
+    assert_eq!(with_paths_from(&plain, &dir), plain);
+}
+
+#[test]
+fn a_missing_or_open_mesh_is_refused_naming_the_file() {
+    let dir = tempdir("mesh-errors");
+    let missing = dir.join("nowhere.stl");
+    let e = Scenario::from_toml(&scenario(&mesh_at(missing.to_str().unwrap()), 0.1))
+        .unwrap_err()
+        .to_string();
+    println!("{e}");
+    assert!(e.contains("structure.shape.file"), "{e}");
+    assert!(
+        e.contains("nowhere.stl") && e.contains("cannot read"),
+        "{e}"
+    );
+
+    let mut open = prism();
+    open.pop(); // one top triangle short
+    let file = dir.join("open.stl");
+    std::fs::write(&file, write_binary_stl(&open)).unwrap();
+    let e = Scenario::from_toml(&scenario(&mesh_at(file.to_str().unwrap()), 0.1))
+        .unwrap_err()
+        .to_string();
+    println!("{e}");
+    assert!(
+        e.contains("structure.shape.file") && e.contains("open.stl"),
+        "{e}"
+    );
+    assert!(e.contains("not closed: 3 edges"), "{e}");
+
+    let e = Scenario::from_toml(&scenario(
+        &format!(
+            "{}\nscale = -1.0",
+            mesh_at(dir.join("prism.stl").to_str().unwrap())
+        ),
+        0.1,
+    ))
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("structure.shape.scale = -1"), "{e}");
+    let e = Scenario::from_toml(&scenario(&format!("{}\ncolour = 1", mesh_at("x.stl")), 0.1))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("colour"), "unknown keys are refused: {e}");
+}
