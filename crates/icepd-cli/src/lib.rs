@@ -11,6 +11,7 @@ use std::time::Instant;
 pub mod cmd_attainable;
 pub mod cmd_bench;
 pub mod cmd_croasdale;
+pub mod cmd_export;
 pub mod cmd_iso19906;
 pub mod cmd_lindqvist;
 pub mod cmd_peaks;
@@ -75,6 +76,9 @@ pub enum Command {
     Spectrum(cmd_spectrum::SpectrumArgs),
     /// Redraw a run's load-history plot (`DIR/plots/ice_load.png`) from its `ice_load.csv`.
     Plot(cmd_plot::PlotArgs),
+    /// Write a scenario's structure as a closed STL mesh (to inspect it, or to start a hull of
+    /// one's own from it and run it back as `kind = "mesh"`).
+    ExportStl(cmd_export::ExportArgs),
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -391,6 +395,7 @@ fn run_in_pool(cli: Cli) -> Result<()> {
         Command::Period(a) => cmd_period::run(&a),
         Command::Peaks(a) => cmd_peaks::run(&a),
         Command::Spectrum(a) => cmd_spectrum::run(&a),
+        Command::ExportStl(a) => cmd_export::run(&a),
         Command::Plot(a) => cmd_plot::run(&a),
     };
     tracing::info!(

@@ -1746,3 +1746,54 @@ fn a_mesh_structure_is_found_from_its_scenario_s_folder_and_described_by_check()
         "{err}"
     );
 }
+
+#[test]
+fn export_stl_writes_the_structure_as_a_closed_mesh_that_runs_back() {
+    let d = scratch("export");
+    let (code, out, err) = icepd(&["export-stl", "--out", "bow.stl"], &d);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("triangles") && out.contains("volume"), "{out}");
+    let bytes = std::fs::read(d.join("bow.stl")).unwrap();
+    let tris = icepd::bodies::mesh::read_stl(&bytes).unwrap();
+    let mesh = icepd::bodies::mesh::TriMesh::new(&tris).expect("closed and oriented");
+    assert!(!mesh.was_flipped());
+    // The demo's bow model: 8 m from the stem to the aft cut, 10 m broad, keel 2.5 m down,
+    // deck 1.5 m up, its raked stem 1.5·cot 20° = 4.121 m ahead at the deck.
+    let (lo, hi) = mesh.bounding_box_m();
+    let near = |a: [f64; 3], b: [f64; 3]| (0..3).all(|k| (a[k] - b[k]).abs() < 1e-5);
+    assert!(near(lo, [-8.0, -5.0, -2.5]), "{lo:?}");
+    assert!(
+        near(hi, [1.5 / 20f64.to_radians().tan(), 5.0, 1.5]),
+        "{hi:?}"
+    );
+    // Not overwritten; a bad spacing is refused naming the flag.
+    let (code, _, err) = icepd(&["export-stl", "--out", "bow.stl"], &d);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("exists"), "{err}");
+    assert_eq!(std::fs::read(d.join("bow.stl")).unwrap(), bytes);
+    let (code, _, err) = icepd(
+        &["export-stl", "--out", "b2.stl", "--spacing-m", "-0.1"],
+        &d,
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--spacing-m") && err.contains("-0.1"), "{err}");
+    assert!(!d.join("b2.stl").exists());
+    // Run back as a mesh: `icepd check` reads it.
+    let scenario = icepd_cli::cmd_run::DEMO_TOML.to_string();
+    let start = scenario.find("[structure.shape]").unwrap();
+    let end = scenario[start..]
+        .find("\n[")
+        .map_or(scenario.len(), |e| start + e + 1);
+    let text = format!(
+        "{}[structure.shape]\nkind = \"mesh\"\nfile = \"bow.stl\"\nwaterline_entrance_m = 8.0\n{}",
+        &scenario[..start],
+        &scenario[end..]
+    );
+    std::fs::write(d.join("mesh.toml"), text).unwrap();
+    let (code, out, err) = icepd(&["check", "mesh.toml"], &d);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains(&format!("{} triangles", mesh.triangle_count())),
+        "{out}"
+    );
+}

@@ -247,3 +247,84 @@ fn a_missing_or_open_mesh_is_refused_naming_the_file() {
         .to_string();
     assert!(e.contains("colour"), "unknown keys are refused: {e}");
 }
+
+#[test]
+fn every_shape_exports_a_closed_mesh_of_its_own_distance() {
+    use icepd::bodies::mesh::TriMesh;
+    use icepd::bodies::{
+        Cone, ConeConfig, Shape, ShipBow, ShipBowConfig, Sphere, SphereConfig, VerticalCylinder,
+        VerticalCylinderConfig,
+    };
+    let shapes = [
+        (
+            "ship_bow",
+            Shape::ShipBow(ShipBow::new(&ShipBowConfig::paper()).unwrap()),
+        ),
+        (
+            "vertical_cylinder",
+            Shape::VerticalCylinder(
+                VerticalCylinder::new(&VerticalCylinderConfig {
+                    radius_m: RADIUS,
+                    height_m: HEIGHT,
+                    waterline_z_m: None,
+                })
+                .unwrap(),
+            ),
+        ),
+        (
+            "cone",
+            Shape::Cone(
+                Cone::new(&ConeConfig {
+                    base_radius_m: 3.0,
+                    top_radius_m: 0.0,
+                    height_m: 3.0,
+                    waterline_z_m: 1.5,
+                })
+                .unwrap(),
+            ),
+        ),
+        (
+            "sphere",
+            Shape::Sphere(Sphere::new(&SphereConfig { radius_m: 2.0 }).unwrap()),
+        ),
+    ];
+    for (name, shape) in shapes {
+        let spacing = 0.125;
+        let mesh =
+            TriMesh::new(&shape.triangles(spacing)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(!mesh.was_flipped(), "{name} is written outward");
+        let (lo, hi) = shape.bounding_box();
+        let pad = DVec3::splat(0.5);
+        let mut worst: f64 = 0.0;
+        let n = 24;
+        for i in 0..n {
+            for j in 0..n {
+                for k in 0..n {
+                    let f = |a: usize| (a as f64 + 0.5) / n as f64;
+                    let p = lo - pad + (hi - lo + 2.0 * pad) * DVec3::new(f(i), f(j), f(k));
+                    let (a, b) = (shape.signed_distance(p), mesh.signed_distance(p));
+                    worst = worst.max((a - b).abs());
+                    if a.abs() > 0.01 {
+                        assert_eq!(a.signum(), b.signum(), "{name} at {p}: {a} vs {b}");
+                    }
+                }
+            }
+        }
+        let (mlo, mhi) = mesh.bounding_box();
+        println!(
+            "{name}: {} triangles, volume {:.4} m³, largest |Δd| {worst:.2e} m, box {mlo} – {mhi}",
+            mesh.triangle_count(),
+            mesh.volume()
+        );
+        assert!(worst < 0.01, "{name}: mesh and shape differ by {worst} m");
+        // Corners on the surface: the mesh is inscribed, its box inside the shape's and within
+        // the same 0.01 m of it.
+        for (m, s) in [(mlo, lo), (mhi, hi)] {
+            assert!((m - s).abs().max_element() < 0.01, "{name}: box {m} vs {s}");
+        }
+        assert!(
+            mlo.cmpge(lo - 1e-9).all() && mhi.cmple(hi + 1e-9).all(),
+            "{name}"
+        );
+    }
+}

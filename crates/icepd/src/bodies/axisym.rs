@@ -17,6 +17,35 @@ struct Frustum {
 }
 
 impl Frustum {
+    /// The closed frustum as outward triangles: `n_theta` corners a ring on the circles (an
+    /// inscribed polygon), rings at most `spacing` apart along the slant, fans on the discs.
+    fn triangles(&self, spacing: f64) -> Vec<[DVec3; 3]> {
+        let r_max = self.r0.max(self.r1);
+        let n_theta = ((2.0 * std::f64::consts::PI * r_max / spacing).ceil() as usize).max(12);
+        let slant = (self.r1 - self.r0).hypot(self.z1 - self.z0);
+        let n_z = ((slant / spacing).ceil() as usize).max(1);
+        let at = |k: usize, j: usize| {
+            let f = k as f64 / n_z as f64;
+            let (r, z) = (
+                self.r0 + (self.r1 - self.r0) * f,
+                self.z0 + (self.z1 - self.z0) * f,
+            );
+            let a = 2.0 * std::f64::consts::PI * (j % n_theta) as f64 / n_theta as f64;
+            DVec3::new(r * a.cos(), r * a.sin(), z)
+        };
+        let mut out = Vec::with_capacity(2 * n_theta * (n_z + 1));
+        for j in 0..n_theta {
+            for k in 0..n_z {
+                let (a, b, c, d) = (at(k, j), at(k, j + 1), at(k + 1, j + 1), at(k + 1, j));
+                out.push([a, b, c]);
+                out.push([a, c, d]);
+            }
+            out.push([DVec3::new(0.0, 0.0, self.z0), at(0, j + 1), at(0, j)]);
+            out.push([DVec3::new(0.0, 0.0, self.z1), at(n_z, j), at(n_z, j + 1)]);
+        }
+        out
+    }
+
     /// Meridian profile of the boundary (the axis is not part of it): bottom, slant, top.
     fn profile(&self) -> [(DVec2, DVec2, DVec2); 3] {
         let (a, b) = (DVec2::new(0.0, self.z0), DVec2::new(self.r0, self.z0));
@@ -146,6 +175,12 @@ impl VerticalCylinder {
     pub fn config(&self) -> &VerticalCylinderConfig {
         &self.cfg
     }
+
+    /// The cylinder as a closed triangle mesh (an inscribed polygon of corners at most
+    /// `spacing` apart; zero-area triangles at a point-like end are left to the mesh to drop).
+    pub fn triangles(&self, spacing: f64) -> Vec<[DVec3; 3]> {
+        self.frustum.triangles(spacing)
+    }
 }
 
 /// How a cone fails the ice it meets.
@@ -186,6 +221,11 @@ impl Cone {
         &self.cfg
     }
 
+    /// The cone as a closed triangle mesh, as [`VerticalCylinder::triangles`].
+    pub fn triangles(&self, spacing: f64) -> Vec<[DVec3; 3]> {
+        self.frustum.triangles(spacing)
+    }
+
     /// Inclination of the slant surface to the horizontal (deg), 90° for equal radii.
     pub fn angle_from_horizontal_deg(&self) -> f64 {
         let dr = (self.cfg.base_radius_m - self.cfg.top_radius_m).abs();
@@ -214,6 +254,16 @@ impl Sphere {
         Ok(Self {
             radius: cfg.radius_m,
         })
+    }
+
+    /// The sphere as an icosphere whose edges are at most about `spacing` (at most 8
+    /// subdivisions, 1,310,720 triangles).
+    pub fn triangles(&self, spacing: f64) -> Vec<[DVec3; 3]> {
+        let mut levels = 0;
+        while levels < 8 && 1.05 * self.radius / f64::from(1u32 << levels) > spacing {
+            levels += 1;
+        }
+        super::mesh::icosphere(self.radius, levels)
     }
 
     pub fn radius_m(&self) -> f64 {

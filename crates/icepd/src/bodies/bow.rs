@@ -135,6 +135,55 @@ impl ShipBow {
         (beta.tan() / alpha.sin()).atan().to_degrees()
     }
 
+    /// The closed bow model as outward triangles, for export (`icepd export-stl`): each
+    /// waterplane section is the waterline moved forward by z·cot β, cut by the aft plane
+    /// x = −L, so a section at height z spans s ∈ [0, z·cot β + L]. Corners at fractions of that
+    /// span (at most `spacing` apart in s) on levels at most `spacing` apart in z; the keel,
+    /// deck and aft cut close it. Both sides meet on the stem line.
+    pub fn triangles(&self, spacing: f64) -> Vec<[DVec3; 3]> {
+        let height = self.t + self.f;
+        let n_z = ((height / spacing).ceil() as usize).max(1);
+        let n_s = ((self.s_end() / spacing).ceil() as usize).max(1);
+        let at = |i: usize, k: usize, side: f64| {
+            let z = -self.t + height * k as f64 / n_z as f64;
+            let s = (z * self.cot_b + self.l) * i as f64 / n_s as f64;
+            DVec3::new(z * self.cot_b - s, side * self.waterline_half_breadth(s), z)
+        };
+        let mut out = Vec::with_capacity(4 * n_s * n_z + 4 * n_s + 4 * n_z);
+        for k in 0..n_z {
+            for i in 0..n_s {
+                let q = [
+                    at(i, k, 1.0),
+                    at(i + 1, k, 1.0),
+                    at(i + 1, k + 1, 1.0),
+                    at(i, k + 1, 1.0),
+                ];
+                out.push([q[0], q[1], q[2]]);
+                out.push([q[0], q[2], q[3]]);
+                let q = q.map(reflect_y);
+                out.push([q[0], q[2], q[1]]);
+                out.push([q[0], q[3], q[2]]);
+            }
+            // The aft cut, x = −L.
+            let (a0, a1) = (at(n_s, k, 1.0), at(n_s, k + 1, 1.0));
+            let (b0, b1) = (reflect_y(a0), reflect_y(a1));
+            out.push([a0, b0, b1]);
+            out.push([a0, b1, a1]);
+        }
+        for i in 0..n_s {
+            // Keel (outward −z) and deck (+z) between the two sides.
+            let (s0, s1) = (at(i, 0, 1.0), at(i + 1, 0, 1.0));
+            let (p0, p1) = (reflect_y(s0), reflect_y(s1));
+            out.push([s0, p0, p1]);
+            out.push([s0, p1, s1]);
+            let (s0, s1) = (at(i, n_z, 1.0), at(i + 1, n_z, 1.0));
+            let (p0, p1) = (reflect_y(s0), reflect_y(s1));
+            out.push([s0, p1, p0]);
+            out.push([s0, s1, p1]);
+        }
+        out
+    }
+
     /// Distance aft of the stem at which the stem line reaches the keel plane: T·cot β (m).
     pub fn forefoot_m(&self) -> f64 {
         self.t * self.cot_b

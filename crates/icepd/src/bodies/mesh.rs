@@ -446,6 +446,12 @@ impl TriMesh {
         self.area
     }
 
+    /// The bounding box's corners (m), as arrays (for callers without glam).
+    pub fn bounding_box_m(&self) -> ([f64; 3], [f64; 3]) {
+        let (lo, hi) = self.bounding_box();
+        (lo.to_array(), hi.to_array())
+    }
+
     /// Whether the file's triangles were wound inward and have been turned outward.
     pub fn was_flipped(&self) -> bool {
         self.flipped
@@ -484,6 +490,66 @@ impl MeshBody {
             mesh,
         }
     }
+}
+
+/// An icosphere: the icosahedron's faces split `levels` times, corners pushed onto the
+/// sphere of radius r.
+pub fn icosphere(r: f64, levels: usize) -> Vec<[DVec3; 3]> {
+    let t = (1.0 + 5f64.sqrt()) / 2.0;
+    let v: Vec<DVec3> = [
+        [-1.0, t, 0.0],
+        [1.0, t, 0.0],
+        [-1.0, -t, 0.0],
+        [1.0, -t, 0.0],
+        [0.0, -1.0, t],
+        [0.0, 1.0, t],
+        [0.0, -1.0, -t],
+        [0.0, 1.0, -t],
+        [t, 0.0, -1.0],
+        [t, 0.0, 1.0],
+        [-t, 0.0, -1.0],
+        [-t, 0.0, 1.0],
+    ]
+    .iter()
+    .map(|p| DVec3::from_array(*p).normalize())
+    .collect();
+    let f = [
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    let mut tris: Vec<[DVec3; 3]> = f.iter().map(|t| t.map(|i| v[i])).collect();
+    for _ in 0..levels {
+        tris = tris
+            .iter()
+            .flat_map(|&[a, b, c]| {
+                let (ab, bc, ca) = (
+                    (a + b).normalize(),
+                    (b + c).normalize(),
+                    (c + a).normalize(),
+                );
+                [[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]
+            })
+            .collect();
+    }
+    tris.into_iter().map(|t| t.map(|p| p * r)).collect()
 }
 
 /// The 12 triangles of the box [lo, hi], outward.
@@ -698,66 +764,6 @@ mod tests {
         let mut nan = box_triangles(lo, hi);
         nan[3][1].x = f64::NAN;
         assert_eq!(TriMesh::new(&nan), Err(MeshError::NotFinite));
-    }
-
-    /// An icosphere: the icosahedron's faces split `levels` times, corners pushed onto the
-    /// sphere of radius r.
-    fn icosphere(r: f64, levels: usize) -> Vec<[DVec3; 3]> {
-        let t = (1.0 + 5f64.sqrt()) / 2.0;
-        let v: Vec<DVec3> = [
-            [-1.0, t, 0.0],
-            [1.0, t, 0.0],
-            [-1.0, -t, 0.0],
-            [1.0, -t, 0.0],
-            [0.0, -1.0, t],
-            [0.0, 1.0, t],
-            [0.0, -1.0, -t],
-            [0.0, 1.0, -t],
-            [t, 0.0, -1.0],
-            [t, 0.0, 1.0],
-            [-t, 0.0, -1.0],
-            [-t, 0.0, 1.0],
-        ]
-        .iter()
-        .map(|p| DVec3::from_array(*p).normalize())
-        .collect();
-        let f = [
-            [0, 11, 5],
-            [0, 5, 1],
-            [0, 1, 7],
-            [0, 7, 10],
-            [0, 10, 11],
-            [1, 5, 9],
-            [5, 11, 4],
-            [11, 10, 2],
-            [10, 7, 6],
-            [7, 1, 8],
-            [3, 9, 4],
-            [3, 4, 2],
-            [3, 2, 6],
-            [3, 6, 8],
-            [3, 8, 9],
-            [4, 9, 5],
-            [2, 4, 11],
-            [6, 2, 10],
-            [8, 6, 7],
-            [9, 8, 1],
-        ];
-        let mut tris: Vec<[DVec3; 3]> = f.iter().map(|t| t.map(|i| v[i])).collect();
-        for _ in 0..levels {
-            tris = tris
-                .iter()
-                .flat_map(|&[a, b, c]| {
-                    let (ab, bc, ca) = (
-                        (a + b).normalize(),
-                        (b + c).normalize(),
-                        (c + a).normalize(),
-                    );
-                    [[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]
-                })
-                .collect();
-        }
-        tris.into_iter().map(|t| t.map(|p| p * r)).collect()
     }
 
     #[test]

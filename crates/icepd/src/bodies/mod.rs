@@ -80,6 +80,18 @@ impl Shape {
         }
     }
 
+    /// The shape as a closed, outward triangle mesh with corners at most about `spacing`
+    /// apart (a mesh as it is), for export as STL.
+    pub fn triangles(&self, spacing: f64) -> Vec<[DVec3; 3]> {
+        match self {
+            Shape::ShipBow(s) => s.triangles(spacing),
+            Shape::VerticalCylinder(s) => s.triangles(spacing),
+            Shape::Cone(s) => s.triangles(spacing),
+            Shape::Sphere(s) => s.triangles(spacing),
+            Shape::Mesh(m) => m.mesh.triangles(),
+        }
+    }
+
     fn geometry(&self) -> &dyn Geometry {
         match self {
             Shape::ShipBow(s) => s,
