@@ -317,6 +317,45 @@ fn every_shape_exports_a_closed_mesh_of_its_own_distance() {
             mesh.volume()
         );
         assert!(worst < 0.01, "{name}: mesh and shape differ by {worst} m");
+        // The enclosed volume against the solid's closed form (the bow's: its sections, the
+        // waterline moved forward by z·cot β and cut at x = −L, integrated over z).
+        let pi = std::f64::consts::PI;
+        let volume = match &shape {
+            Shape::ShipBow(b) => {
+                let c = b.config();
+                let cot = 1.0 / c.stem_angle_deg.to_radians().tan();
+                let (zb, zt) = (-c.draught_m, c.depth_m - c.draught_m);
+                let (nz, ns) = (400, 2000);
+                (0..nz)
+                    .map(|k| {
+                        let z = zb + (zt - zb) * (k as f64 + 0.5) / nz as f64;
+                        let span = z * cot + c.length_m;
+                        let area: f64 = (0..ns)
+                            .map(|i| {
+                                let s = span * (i as f64 + 0.5) / ns as f64;
+                                2.0 * b.waterline_half_breadth(s) * span / ns as f64
+                            })
+                            .sum();
+                        area * (zt - zb) / nz as f64
+                    })
+                    .sum::<f64>()
+            }
+            Shape::VerticalCylinder(_) => pi * RADIUS * RADIUS * HEIGHT,
+            Shape::Cone(_) => pi * 3.0 * (3.0f64 * 3.0) / 3.0,
+            Shape::Sphere(_) => 4.0 / 3.0 * pi * 8.0,
+            Shape::Mesh(_) => unreachable!(),
+        };
+        let rel = mesh.volume() / volume - 1.0;
+        println!(
+            "{name}: volume {:.4} m³ against {volume:.4} m³ ({:+.3}%)",
+            mesh.volume(),
+            100.0 * rel
+        );
+        assert!(
+            rel.abs() < 5e-3,
+            "{name}: volume {} against {volume}",
+            mesh.volume()
+        );
         // Corners on the surface: the mesh is inscribed, its box inside the shape's and within
         // the same 0.01 m of it.
         for (m, s) in [(mlo, lo), (mhi, hi)] {
