@@ -1,4 +1,4 @@
-//! Rigid structures (ship bow, cylinder, cone, sphere).
+//! Rigid structures (ship bow, cylinder, cone, sphere, and any closed triangle mesh).
 //!
 //! Each shape is given twice, in its own body frame (z up, the origin on the nominal waterline):
 //! as an exact signed distance function (negative inside) with outward normals, for geometric
