@@ -1667,6 +1667,22 @@ fn attainable_speed_is_where_thrust_meets_resistance() {
     assert!(std::fs::metadata(d.join("new.png")).unwrap().len() > 1000);
 }
 
+/// The demo scenario with its `[structure.shape]` table's keys replaced by `shape`.
+fn demo_with_shape(shape: &str) -> String {
+    let demo = icepd_cli::cmd_run::DEMO_TOML;
+    let start = demo
+        .find("[structure.shape]")
+        .expect("the demo has a shape");
+    let end = demo[start..]
+        .find("\n[")
+        .map_or(demo.len(), |e| start + e + 1);
+    format!(
+        "{}[structure.shape]\n{shape}{}",
+        &demo[..start],
+        &demo[end..]
+    )
+}
+
 #[test]
 fn a_mesh_structure_is_found_from_its_scenario_s_folder_and_described_by_check() {
     let d = scratch("mesh");
@@ -1682,18 +1698,7 @@ fn a_mesh_structure_is_found_from_its_scenario_s_folder_and_described_by_check()
         icepd::bodies::mesh::write_binary_stl(&tris),
     )
     .unwrap();
-    let scenario = icepd_cli::cmd_run::DEMO_TOML.to_string();
-    let start = scenario
-        .find("[structure.shape]")
-        .expect("demo has a shape");
-    let end = scenario[start..]
-        .find("\n[")
-        .map_or(scenario.len(), |e| start + e + 1);
-    let text = format!(
-        "{}[structure.shape]\nkind = \"mesh\"\nfile = \"../hulls/box.stl\"\nscale = 0.001\n{}",
-        &scenario[..start],
-        &scenario[end..]
-    );
+    let text = demo_with_shape("kind = \"mesh\"\nfile = \"../hulls/box.stl\"\nscale = 0.001\n");
     std::fs::write(d.join("cases/box.toml"), &text).unwrap();
     // Run from the folder above: the path is the scenario's, not the working directory's.
     let (code, out, err) = icepd(&["check", "cases/box.toml", "--json"], &d);
@@ -1779,16 +1784,7 @@ fn export_stl_writes_the_structure_as_a_closed_mesh_that_runs_back() {
     assert!(err.contains("--spacing-m") && err.contains("-0.1"), "{err}");
     assert!(!d.join("b2.stl").exists());
     // Run back as a mesh: `icepd check` reads it.
-    let scenario = icepd_cli::cmd_run::DEMO_TOML.to_string();
-    let start = scenario.find("[structure.shape]").unwrap();
-    let end = scenario[start..]
-        .find("\n[")
-        .map_or(scenario.len(), |e| start + e + 1);
-    let text = format!(
-        "{}[structure.shape]\nkind = \"mesh\"\nfile = \"bow.stl\"\nwaterline_entrance_m = 8.0\n{}",
-        &scenario[..start],
-        &scenario[end..]
-    );
+    let text = demo_with_shape("kind = \"mesh\"\nfile = \"bow.stl\"\nwaterline_entrance_m = 8.0\n");
     std::fs::write(d.join("mesh.toml"), text).unwrap();
     let (code, out, err) = icepd(&["check", "mesh.toml"], &d);
     assert_eq!(code, 0, "{err}");
