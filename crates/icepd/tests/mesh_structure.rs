@@ -1,7 +1,7 @@
 //! A structure read from an STL mesh (`kind = "mesh"`): against the analytic shape it
 //! approximates, in geometry and in the loads of a run, and its input errors.
 mod common;
-use common::tempdir;
+use common::{tempdir, COARSE_SHEET};
 use glam::DVec3;
 use icepd::bodies::mesh::write_binary_stl;
 use icepd::bodies::{Geometry, ShapeConfig};
@@ -35,12 +35,7 @@ fn scenario(shape: &str, duration: f64) -> String {
     format!(
         r#"
 title = "mesh test"
-[ice]
-length_m = 6.0
-width_m = 6.0
-thickness_m = 0.6
-layers = 3
-[structure]
+{COARSE_SHEET}[structure]
 speed_m_per_s = 2.0
 start_gap_m = 0.05
 [structure.shape]

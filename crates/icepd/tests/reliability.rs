@@ -1,7 +1,7 @@
 //! Checkpoint and resume, crash-safe output and blow-up detection on a coarse case: a
 //! cylinder pushed into a small sheet (2700 particles) for a few hundred steps.
 mod common;
-use common::{run_until, tempdir};
+use common::{run_until, tempdir, COARSE_SHEET};
 use icepd::checkpoint::{self, CheckpointError};
 use icepd::record::RunRecord;
 use icepd::scenario::Scenario;
@@ -14,12 +14,7 @@ fn scenario(extra_run: &str) -> Scenario {
     Scenario::from_toml(&format!(
         r#"
 title = "reliability test"
-[ice]
-length_m = 6.0
-width_m = 6.0
-thickness_m = 0.6
-layers = 3
-[structure]
+{COARSE_SHEET}[structure]
 speed_m_per_s = 6.0
 start_gap_m = 0.0
 [structure.shape]

@@ -461,16 +461,6 @@ impl TriMesh {
     pub fn triangles(&self) -> Vec<[DVec3; 3]> {
         (0..self.triangles.len()).map(|t| self.corners(t)).collect()
     }
-
-    /// This mesh moved by `offset` and scaled by `scale` about the origin first.
-    pub fn transformed(&self, scale: f64, offset: DVec3) -> Result<TriMesh, MeshError> {
-        let tris: Vec<[DVec3; 3]> = self
-            .triangles()
-            .into_iter()
-            .map(|t| t.map(|v| v * scale + offset))
-            .collect();
-        TriMesh::new(&tris)
-    }
 }
 
 /// A mesh as a structure: the mesh and the waterline entrance length the engaged window uses.

@@ -712,7 +712,7 @@ fn read_result(dir: &Path, case: &Case) -> Result<CaseResult, SweepError> {
     let peaks = s
         .resistance_peaks
         .or_else(|| history.as_ref().map(peaks_of));
-    let std = match s.resistance_std_n {
+    let sd = match s.resistance_std_n {
         Some(whole) => [Some(whole), s.resistance_std_engaged_n],
         None => resistance_std_from_history(dir, s.mean_window_s, s.engaged_window_s),
     };
@@ -722,8 +722,8 @@ fn read_result(dir: &Path, case: &Case) -> Result<CaseResult, SweepError> {
             f(s.mean_resistance_n),
             f(s.mean_resistance_engaged_n),
             f(s.max_resistance_n),
-            f(std[0]),
-            f(std[1]),
+            f(sd[0]),
+            f(sd[1]),
             f(s.mean_vertical_n),
             f(s.max_vertical_n),
             f(magnitude.map(|m| m.mean_n)),
@@ -765,8 +765,8 @@ fn resistance_std_from_history(
         return [None, None];
     };
     let resistance: Vec<f64> = fx.iter().map(|f| -f).collect();
-    let std = |w: Option<[f64; 2]>| w.map(|[a, b]| analysis::window_std(&t, &resistance, a, b));
-    [std(window), std(engaged)]
+    let sd = |w: Option<[f64; 2]>| w.map(|[a, b]| analysis::window_std(&t, &resistance, a, b));
+    [sd(window), sd(engaged)]
 }
 
 /// |F| statistics of a case written before the summary recorded them, from its

@@ -37,6 +37,15 @@ pub fn run_until(s: &Scenario, dir: &Path, stop_at: Option<u64>, resume: bool) -
     .unwrap()
 }
 
+/// The coarse test sheet, as a scenario's `[ice]` table: 6 m × 6 m × 0.6 m in 3 layers
+/// (dx = 0.2 m).
+pub const COARSE_SHEET: &str = "[ice]
+length_m = 6.0
+width_m = 6.0
+thickness_m = 0.6
+layers = 3
+";
+
 /// The `[structure]` of a scenario that tests a floating sheet on its own: a cylinder parked
 /// 50 m off, which never reaches the ice.
 pub const PARKED_CYLINDER: &str = r#"[structure]
