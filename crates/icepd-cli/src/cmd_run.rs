@@ -94,9 +94,15 @@ pub fn load_with(path: Option<&Path>, sets: &[String]) -> Result<(Scenario, Stri
         let s = Scenario::from_toml(&text).map_err(|e| input_error(format!("{shown}: {e}")))?;
         return Ok((s, name));
     }
-    let s = icepd::sweep::scenario_with_settings(&text, sets)
+    let s = icepd::sweep::scenario_with_settings(&text, sets, &working_dir()?)
         .map_err(|e| input_error(format!("{shown}: {e}")))?;
     Ok((s, name))
+}
+
+/// The folder a relative path given on the command line is taken from.
+pub fn working_dir() -> Result<PathBuf> {
+    std::env::current_dir()
+        .map_err(|e| input_error(format!("cannot read the working directory: {e}")))
 }
 
 fn check_dt(sim: &Simulation, force: bool) -> Result<()> {

@@ -51,10 +51,15 @@ fn map_err(e: SweepError) -> anyhow::Error {
 }
 
 pub fn run(a: &SweepArgs) -> Result<()> {
+    let cwd = crate::cmd_run::working_dir()?;
     let extra = a
         .set
         .iter()
-        .map(|s| sweep::parse_setting(s).map_err(input_error))
+        .map(|s| {
+            sweep::parse_setting(s)
+                .map(|kv| icepd::scenario::anchor_setting(kv, &cwd))
+                .map_err(input_error)
+        })
         .collect::<Result<Vec<_>>>()?;
     let sw = Sweep::load_with(&a.sweep, &extra).map_err(map_err)?;
     let out = a.out.clone().unwrap_or_else(|| default_out(&a.sweep));

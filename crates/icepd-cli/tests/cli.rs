@@ -1736,6 +1736,42 @@ fn a_mesh_structure_is_found_from_its_scenario_s_folder_and_described_by_check()
             other => panic!("{other:?}"),
         }
     }
+    // Given with --set, the path is the working directory's, and the resolved scenario names
+    // it absolute (so a resume from another folder finds it).
+    std::fs::copy(d.join("hulls/box.stl"), d.join("hulls/box2.stl")).unwrap();
+    let (code, out, err) = icepd(
+        &[
+            "check",
+            "cases/box.toml",
+            "--set",
+            "structure.shape.file=hulls/box2.stl",
+            "--json",
+        ],
+        &d,
+    );
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).expect("JSON");
+    let file = std::path::PathBuf::from(v["mesh"]["file"].as_str().unwrap());
+    assert!(file.is_absolute(), "{v}");
+    assert!(file.ends_with("hulls/box2.stl") && file.exists(), "{v}");
+    // In a sweep file's [set], the path is the sweep file's.
+    std::fs::create_dir_all(d.join("sweeps")).unwrap();
+    std::fs::write(
+        d.join("sweeps/sw.toml"),
+        "base = \"../cases/box.toml\"\n[set]\nstructure.shape.file = \"../hulls/box2.stl\"\n\
+         [vary]\nice.thickness_m = [0.5, 0.75]\n",
+    )
+    .unwrap();
+    let sweep = icepd::sweep::Sweep::load(&d.join("sweeps/sw.toml")).expect("sweep loads");
+    for case in &sweep.cases {
+        match &case.scenario.structure.shape {
+            icepd::bodies::ShapeConfig::Mesh(c) => {
+                assert!(c.file.is_absolute() && c.file.exists(), "{c:?}");
+                assert!(c.file.ends_with("box2.stl"), "{c:?}");
+            }
+            other => panic!("{other:?}"),
+        }
+    }
     // A mesh with a hole: exit code 2, the key, the file and what is wrong.
     std::fs::write(
         d.join("hulls/box.stl"),

@@ -430,6 +430,31 @@ pub fn with_paths_from(text: &str, dir: &std::path::Path) -> String {
     toml::to_string(&doc).unwrap_or_else(|_| text.to_string())
 }
 
+/// The key path of a mesh structure's file.
+pub const MESH_FILE_KEY: &str = "structure.shape.file";
+
+/// A setting of [`MESH_FILE_KEY`] to a relative path, made absolute against `dir`: the working
+/// directory for the command line's `--set`, the sweep file's folder for its `[set]`, `[vary]`
+/// and `[[case]]`. The resolved scenario then names the file absolute, so a resume from any
+/// folder finds it. Any other setting is returned as it is.
+pub fn anchor_setting(
+    (key, value): (String, toml::Value),
+    dir: &std::path::Path,
+) -> (String, toml::Value) {
+    let toml::Value::String(file) = &value else {
+        return (key, value);
+    };
+    if key != MESH_FILE_KEY || std::path::Path::new(file).is_absolute() {
+        return (key, value);
+    }
+    let joined = dir.join(file);
+    let absolute = std::path::absolute(&joined).unwrap_or(joined);
+    (
+        key,
+        toml::Value::String(absolute.to_string_lossy().into_owned()),
+    )
+}
+
 impl Scenario {
     /// Parses and validates a scenario. Errors carry the line: of the syntax or type error, or
     /// of the key that failed validation.

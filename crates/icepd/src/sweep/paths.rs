@@ -119,12 +119,18 @@ pub fn scenario_with(base: &Table, overrides: &[(String, Value)]) -> Result<Scen
 }
 
 /// A scenario from its TOML `text` with `KEY=VALUE` settings (the command line's `--set`,
-/// [`parse_setting`]) applied in order, validated; errors name the key path.
-pub fn scenario_with_settings(text: &str, settings: &[String]) -> Result<Scenario, String> {
+/// [`parse_setting`]) applied in order, validated; errors name the key path. The settings were
+/// typed in `dir` (the working directory): a relative mesh file among them is taken from there
+/// ([`crate::scenario::anchor_setting`]).
+pub fn scenario_with_settings(
+    text: &str,
+    settings: &[String],
+    dir: &std::path::Path,
+) -> Result<Scenario, String> {
     let base: Table = text.parse().map_err(|e: toml::de::Error| e.to_string())?;
     let overrides = settings
         .iter()
-        .map(|a| parse_setting(a))
+        .map(|a| parse_setting(a).map(|kv| crate::scenario::anchor_setting(kv, dir)))
         .collect::<Result<Vec<_>, _>>()?;
     scenario_with(&base, &overrides)
 }

@@ -155,11 +155,16 @@ impl Sweep {
             }
         }
 
-        let mut set = match doc.get("set") {
+        let set = match doc.get("set") {
             None => Vec::new(),
             Some(Value::Table(t)) => flatten_unique("[set]", t)?,
             Some(v) => return Err(input(format!("set = {v}: must be a table"))),
         };
+        // A mesh file the sweep file names is found from the sweep file's folder.
+        let mut set: Vec<(String, Value)> = set
+            .into_iter()
+            .map(|kv| crate::scenario::anchor_setting(kv, dir))
+            .collect();
         // The file's own [set] is checked against its [vary]; the command line's `--set`
         // against the cases below, with a message that names the flag.
         let file_set = set.clone();
@@ -198,6 +203,12 @@ impl Sweep {
                     "--set {k}: the sweep varies this key per case, so it cannot be set for all of them (edit the sweep file's [vary] or [[case]] instead)"
                 )));
             }
+        }
+        for d in &mut drafts {
+            d.overrides = std::mem::take(&mut d.overrides)
+                .into_iter()
+                .map(|kv| crate::scenario::anchor_setting(kv, dir))
+                .collect();
         }
         let (reference_label, mut reference_quantities) =
             parse_reference(doc.get("reference"), &mut drafts)?;
