@@ -15,20 +15,7 @@ const SIDES: usize = 192;
 /// A vertical cylinder as a closed prism of `SIDES` faces, its corners on the circle, centred
 /// on the body origin (as the analytic cylinder with the waterline at half its height).
 fn prism() -> Vec<[DVec3; 3]> {
-    let (zb, zt) = (-0.5 * HEIGHT, 0.5 * HEIGHT);
-    let c = |k: usize, z: f64| {
-        let a = 2.0 * PI * (k % SIDES) as f64 / SIDES as f64;
-        DVec3::new(RADIUS * a.cos(), RADIUS * a.sin(), z)
-    };
-    let mut t = Vec::new();
-    for k in 0..SIDES {
-        let (b0, b1, t0, t1) = (c(k, zb), c(k + 1, zb), c(k, zt), c(k + 1, zt));
-        t.push([b0, b1, t1]);
-        t.push([b0, t1, t0]);
-        t.push([DVec3::new(0.0, 0.0, zb), b1, b0]);
-        t.push([DVec3::new(0.0, 0.0, zt), t0, t1]);
-    }
-    t
+    icepd::bodies::mesh::prism(RADIUS, HEIGHT, SIDES)
 }
 
 fn scenario(shape: &str, duration: f64) -> String {
@@ -107,20 +94,19 @@ fn a_prism_mesh_has_the_cylinder_s_distance_to_within_its_sagitta() {
             < 1e-6
     );
     assert!((hi - DVec3::new(RADIUS, RADIUS, 2.0)).abs().max_element() < 1e-6);
-    // Its surface points: about one per spacing², on the surface (fewer on the prism's slivers,
-    // 0.026 m × 4 m, cut into n² similar slivers with n = round(√A / spacing)).
+    // Its surface points: one per spacing² on the surface, slivers (0.026 m × 4 m on the
+    // sides, fans on the caps) and all.
     let pts = mesh.surface_points(0.1);
     let area = 2.0 * PI * RADIUS * HEIGHT + 2.0 * PI * RADIUS * RADIUS;
     let ratio = pts.len() as f64 * 0.01 / area;
-    assert!((0.7..1.3).contains(&ratio), "{} points: {ratio}", pts.len());
+    assert!((ratio - 1.0).abs() < 0.01, "{} points: {ratio}", pts.len());
     assert!(pts.iter().all(|p| mesh.signed_distance(*p).abs() < 1e-6));
 }
 
 #[test]
 fn a_cylinder_given_as_a_mesh_meets_the_cylinder_s_loads() {
-    // The same coarse sheet pushed by the analytic cylinder and by its 192-sided prism. Until
-    // the ice fractures the two loads are the same contact on surfaces 0.1 mm apart; once it
-    // breaks, rounding sends the fragments different ways, so the means agree to a few per cent.
+    // The same coarse sheet pushed by the analytic cylinder and by its 192-sided prism, whose
+    // surfaces lie 0.1 mm apart.
     let dir = tempdir("mesh-run");
     let file = dir.join("prism.stl");
     std::fs::write(&file, write_binary_stl(&prism())).unwrap();
@@ -153,11 +139,41 @@ fn a_cylinder_given_as_a_mesh_meets_the_cylinder_s_loads() {
         a.mean_window_s,
         b.mean_window_s
     );
+    // Until the first bond breaks, the same contact row by row: the structures are placed by
+    // their foremost surface particles, which sit 6 µm apart, 3 µs at 2 m/s.
+    let rows = |name: &str| -> Vec<(f64, u64)> {
+        std::fs::read_to_string(dir.join(name).join("ice_load.csv"))
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| {
+                let c: Vec<&str> = l.split(',').collect();
+                (c[4].parse().unwrap(), c[6].parse().unwrap())
+            })
+            .collect()
+    };
+    let (ra, rb) = (rows("cylinder"), rows("mesh"));
+    assert_eq!(ra.len(), rb.len());
+    let mut compared = 0;
+    for (x, y) in ra.iter().zip(&rb).take_while(|(x, y)| x.1 == 0 && y.1 == 0) {
+        assert!(
+            (x.0 - y.0).abs() <= 0.01 * x.0.abs() + 1.0,
+            "{x:?} vs {y:?}"
+        );
+        compared += usize::from(x.0.abs() > 1e3);
+    }
+    assert!(
+        compared >= 2,
+        "{compared} loaded rows before the first break"
+    );
+    // After it, rounding-level differences send the fragments different ways (a 1 mm track
+    // offset moves the demo's mean by up to 26%, `docs/results/mesh-parity/`): the means and
+    // maxima agree to a few per cent, the broken bonds to some 20%.
     let rel = |x: f64, y: f64| (x - y).abs() / y.abs();
     assert!(rel(b.mean_resistance_n, a.mean_resistance_n) < 0.1);
     assert!(rel(b.max_resistance_n, a.max_resistance_n) < 0.2);
     assert!(
-        rel(b.broken_bonds as f64, a.broken_bonds as f64) < 0.1,
+        rel(b.broken_bonds as f64, a.broken_bonds as f64) < 0.25,
         "{} vs {}",
         b.broken_bonds,
         a.broken_bonds

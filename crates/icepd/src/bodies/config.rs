@@ -277,13 +277,26 @@ impl MeshConfig {
         };
         let bytes = std::fs::read(&self.file)
             .map_err(|e| fail(super::mesh::MeshError::Read(e.to_string())))?;
+        // Loading a scenario builds its mesh to validate it, to estimate the run and to run
+        // it: the last one built is kept, keyed by the file's bytes and this config, so that a
+        // mesh of 10⁶ triangles is welded and its tree built once.
+        static LAST: std::sync::Mutex<Option<(Vec<u8>, MeshConfig, MeshBody)>> =
+            std::sync::Mutex::new(None);
+        let mut last = LAST.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((b, c, body)) = last.as_ref() {
+            if *b == bytes && c == self {
+                return Ok(body.clone());
+            }
+        }
         let corners: Vec<[DVec3; 3]> = read_stl(&bytes)
             .map_err(fail)?
             .into_iter()
             .map(|t| t.map(|v| v * self.scale + DVec3::from_array(self.offset_m)))
             .collect();
         let mesh = TriMesh::new(&corners).map_err(fail)?;
-        Ok(MeshBody::new(mesh, self.waterline_entrance_m))
+        let body = MeshBody::new(mesh, self.waterline_entrance_m);
+        *last = Some((bytes, self.clone(), body.clone()));
+        Ok(body)
     }
 }
 

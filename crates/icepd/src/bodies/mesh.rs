@@ -482,6 +482,166 @@ impl MeshBody {
     }
 }
 
+/// Cuts a triangle into cells at most `size` across, strips parallel to its longest edge,
+/// each cut along that edge, and pushes each cell's candidate: a point inside the cell (on its
+/// mid-line, halfway up its height there) and the cell's exact area.
+fn cell_candidates(corners: [DVec3; 3], size: f64, out: &mut Vec<(DVec3, f64)>) {
+    let [p0, p1, p2] = corners;
+    let (a, b, c) = [(p0, p1, p2), (p1, p2, p0), (p2, p0, p1)]
+        .into_iter()
+        .max_by(|x, y| {
+            (x.1 - x.0)
+                .length_squared()
+                .total_cmp(&(y.1 - y.0).length_squared())
+        })
+        .expect("three edges");
+    // The triangle's own coordinates: x along the longest edge from a, y towards the apex,
+    // which stands at x = foot (on that edge, 0 ≤ foot ≤ length), y = height.
+    let length = (b - a).length();
+    let along = (b - a) / length;
+    let foot = (c - a).dot(along).clamp(0.0, length);
+    let up = c - a - along * foot;
+    let height = up.length();
+    let up = up / height;
+    // The triangle's top at x; its two sides are the lines from (0, 0) and (length, 0) to the
+    // apex.
+    let left = |y: f64| foot * y / height;
+    let right = |y: f64| length - (length - foot) * y / height;
+    let top = |x: f64| {
+        if x < foot {
+            height * x / foot
+        } else if x > foot {
+            height * (length - x) / (length - foot)
+        } else {
+            height
+        }
+    };
+    let strips = ((height / size).ceil() as usize).max(1);
+    let strip = height / strips as f64;
+    for j in 0..strips {
+        let (y0, y1) = (j as f64 * strip, (j + 1) as f64 * strip);
+        let part = |x: f64| top(x).min(y1) - y0;
+        let (x0, x1) = (left(y0), right(y0));
+        let cells = (((x1 - x0) / size).ceil() as usize).max(1);
+        let width = (x1 - x0) / cells as f64;
+        for i in 0..cells {
+            let (xa, xb) = (x0 + i as f64 * width, x0 + (i + 1) as f64 * width);
+            // part(x) is linear between its kinks (the apex, and where the top meets y1):
+            // the trapezoid rule between them is exact.
+            let mut xs = vec![xa, xb];
+            xs.extend(
+                [foot, left(y1), right(y1)]
+                    .into_iter()
+                    .filter(|&x| x > xa && x < xb),
+            );
+            xs.sort_by(f64::total_cmp);
+            let cell_area: f64 = xs
+                .windows(2)
+                .map(|w| 0.5 * (w[1] - w[0]) * (part(w[0]) + part(w[1])))
+                .sum();
+            if cell_area > 0.0 {
+                let x = 0.5 * (xa + xb);
+                out.push((a + along * x + up * (y0 + 0.5 * part(x)), cell_area));
+            }
+        }
+    }
+}
+
+/// Gathers area-carrying candidate points into cubes of side `spacing` (the grid from
+/// `origin`) and keeps about one per spacing² of area: each cube in raster order owes its area
+/// / spacing² points plus the fraction carried from the cubes before it. A cube takes its
+/// candidates in order of distance from its area centroid, skipping any closer than
+/// spacing / 2 to a point already taken (in it or in the cubes around it); if all are that
+/// close, the one farthest from them. So the points keep apart where a surface crosses the
+/// cubes' faces.
+fn thin_out(candidates: Vec<(DVec3, f64)>, spacing: f64, origin: DVec3) -> Vec<DVec3> {
+    type Cube = [i64; 3];
+    let cube_of = |p: DVec3| ((p - origin) / spacing).floor().as_i64vec3().to_array();
+    let raster = |k: Cube| (k[2], k[1], k[0]);
+    let mut order: Vec<usize> = (0..candidates.len()).collect();
+    order.sort_by_key(|&i| raster(cube_of(candidates[i].0)));
+    let mut taken: HashMap<Cube, Vec<DVec3>> = HashMap::new();
+    let mut out = Vec::new();
+    let mut owed = 0.5;
+    let min_apart2 = 0.25 * spacing * spacing;
+    let mut start = 0;
+    while start < order.len() {
+        let here = cube_of(candidates[order[start]].0);
+        let end = start
+            + order[start..]
+                .iter()
+                .position(|&i| cube_of(candidates[i].0) != here)
+                .unwrap_or(order.len() - start);
+        let mut cube: Vec<(DVec3, f64)> =
+            order[start..end].iter().map(|&i| candidates[i]).collect();
+        start = end;
+        let area: f64 = cube.iter().map(|c| c.1).sum();
+        owed += area / (spacing * spacing);
+        let k = (owed.floor() as usize).min(cube.len());
+        owed -= owed.floor();
+        if k == 0 {
+            continue;
+        }
+        let centroid = cube.iter().map(|c| c.0 * c.1).sum::<DVec3>() / area;
+        cube.sort_by(|p, q| {
+            (p.0 - centroid)
+                .length_squared()
+                .total_cmp(&(q.0 - centroid).length_squared())
+        });
+        for _ in 0..k {
+            let nearest_taken = |p: DVec3, taken: &HashMap<Cube, Vec<DVec3>>| {
+                let mut best = f64::INFINITY;
+                for d in 0..27 {
+                    let k = [
+                        here[0] + d % 3 - 1,
+                        here[1] + (d / 3) % 3 - 1,
+                        here[2] + d / 9 - 1,
+                    ];
+                    for q in taken.get(&k).into_iter().flatten() {
+                        best = best.min((*q - p).length_squared());
+                    }
+                }
+                best
+            };
+            let pick = cube
+                .iter()
+                .map(|c| c.0)
+                .find(|p| nearest_taken(*p, &taken) >= min_apart2)
+                .unwrap_or_else(|| {
+                    cube.iter()
+                        .map(|c| c.0)
+                        .max_by(|p, q| {
+                            nearest_taken(*p, &taken).total_cmp(&nearest_taken(*q, &taken))
+                        })
+                        .expect("a cube has a candidate")
+                });
+            taken.entry(here).or_default().push(pick);
+            out.push(pick);
+        }
+    }
+    out
+}
+
+/// A vertical prism of `sides` faces around the z axis, its corners on the circle of radius r,
+/// its caps at z = ±height/2: long slivers on its sides, fans of slivers on its caps (a CAD
+/// cylinder).
+pub fn prism(r: f64, height: f64, sides: usize) -> Vec<[DVec3; 3]> {
+    let c = |k: usize, z: f64| {
+        let a = std::f64::consts::TAU * (k % sides) as f64 / sides as f64;
+        DVec3::new(r * a.cos(), r * a.sin(), z)
+    };
+    let (zb, zt) = (-0.5 * height, 0.5 * height);
+    let mut t = Vec::new();
+    for k in 0..sides {
+        let (b0, b1, t0, t1) = (c(k, zb), c(k + 1, zb), c(k, zt), c(k + 1, zt));
+        t.push([b0, b1, t1]);
+        t.push([b0, t1, t0]);
+        t.push([DVec3::new(0.0, 0.0, zb), b1, b0]);
+        t.push([DVec3::new(0.0, 0.0, zt), t0, t1]);
+    }
+    t
+}
+
 /// An icosphere: the icosahedron's faces split `levels` times, corners pushed onto the
 /// sphere of radius r.
 pub fn icosphere(r: f64, levels: usize) -> Vec<[DVec3; 3]> {
@@ -640,32 +800,31 @@ impl Geometry for TriMesh {
         (sign * d, normal)
     }
 
-    /// Each triangle cut into n² similar triangles, n = round(√A / spacing) and at least 1 (so
-    /// about one point per spacing² of area, the density of the other shapes), one point at
-    /// each one's centroid: none falls on an edge, so neighbouring triangles never give the
-    /// same point.
+    /// About one point per spacing² of area, the density of the other shapes, however the
+    /// faces are cut: CAD meshes bring long slivers, fans and triangles far smaller than
+    /// spacing², and each point stands for spacing² of hull in the particle contact. Every
+    /// triangle is cut into cells at most spacing / 4 across, each a candidate point carrying
+    /// its area ([`cell_candidates`]); the candidates are gathered into cubes of side
+    /// spacing, from half a spacing below the mesh's box, and thinned to area / spacing²
+    /// points per cube, at least spacing / 2 apart ([`thin_out`]). So a face gives the same
+    /// points to within a cube whatever its triangles, and an axis-aligned face one point per
+    /// cube. On the test meshes (a box cut into 12 or 480,000 triangles, 192- and 1000-sided
+    /// prisms, icospheres) the density is 1.000 per spacing² and no point of the surface is
+    /// more than 1.15 spacing from a point.
+    ///
+    /// Every point lies inside its triangle, so neighbouring triangles never give the same
+    /// point. Deterministic.
     fn surface_points(&self, spacing: f64) -> Vec<DVec3> {
         assert!(
             spacing.is_finite() && spacing > 0.0,
             "surface spacing must be positive, got {spacing}"
         );
-        let mut out = Vec::new();
+        let mut candidates = Vec::new();
         for t in 0..self.triangles.len() {
-            let [a, b, c] = self.corners(t);
-            let area = 0.5 * (b - a).cross(c - a).length();
-            let n = ((area.sqrt() / spacing).round() as usize).max(1);
-            let (u, v) = ((b - a) / n as f64, (c - a) / n as f64);
-            for i in 0..n {
-                for j in 0..n - i {
-                    let (fi, fj) = (i as f64, j as f64);
-                    out.push(a + u * (fi + 1.0 / 3.0) + v * (fj + 1.0 / 3.0));
-                    if i + j + 1 < n {
-                        out.push(a + u * (fi + 2.0 / 3.0) + v * (fj + 2.0 / 3.0));
-                    }
-                }
-            }
+            cell_candidates(self.corners(t), 0.25 * spacing, &mut candidates);
         }
-        out
+        let (lo, _) = self.bounding_box();
+        thin_out(candidates, spacing, lo - DVec3::splat(0.5 * spacing))
     }
 
     fn bounding_box(&self) -> (DVec3, DVec3) {
@@ -843,12 +1002,10 @@ mod tests {
         let m = TriMesh::new(&box_triangles(lo, hi)).unwrap();
         let s = 0.1;
         let pts = m.surface_points(s);
-        // On the surface, about one per spacing²: the 2 × 1 faces' halves (1 m²) take 10² points,
-        // the 1 × 1 faces' halves (0.5 m²) 7².
+        // On the surface, one per spacing²: the faces lie on the cubes' mid-planes, so each
+        // cube of the 10 m² takes one point.
         assert!(pts.iter().all(|p| m.signed_distance(*p).abs() < 1e-12));
-        assert_eq!(pts.len(), 8 * 100 + 4 * 49);
-        let per_area = pts.len() as f64 / m.area();
-        assert!((per_area * s * s - 1.0).abs() < 0.03, "{per_area}");
+        assert_eq!(pts.len(), 1000);
         // No point twice.
         let mut keys: Vec<[i64; 3]> = pts
             .iter()
@@ -857,5 +1014,180 @@ mod tests {
         keys.sort();
         keys.dedup();
         assert_eq!(keys.len(), pts.len());
+        // The cells' areas add up to the triangle's, slivers included.
+        for corners in [
+            [DVec3::ZERO, DVec3::X * 4.0, DVec3::new(3.9, 0.01, 0.0)],
+            [DVec3::ZERO, DVec3::X * 0.01, DVec3::new(0.002, 0.003, 0.0)],
+            [
+                DVec3::ZERO,
+                DVec3::new(1.0, 0.2, 0.3),
+                DVec3::new(0.1, 0.9, -0.4),
+            ],
+        ] {
+            let mut cells = Vec::new();
+            cell_candidates(corners, 0.025, &mut cells);
+            let [a, b, c] = corners;
+            let area = 0.5 * (b - a).cross(c - a).length();
+            let sum: f64 = cells.iter().map(|c| c.1).sum();
+            assert!((sum / area - 1.0).abs() < 1e-12, "{sum} vs {area}");
+        }
+    }
+
+    /// A box with each face cut into m × m cells of two triangles each.
+    fn fine_box(lo: DVec3, hi: DVec3, m: usize) -> Vec<[DVec3; 3]> {
+        let mut out = Vec::new();
+        for [a, b, c, d] in box_triangles(lo, hi)
+            .chunks(2)
+            .map(|q| [q[0][0], q[0][1], q[0][2], q[1][2]])
+        {
+            // Each face comes as two triangles (a, b, c) and (a, c, d) of the quad a b c d.
+            let at = |i: usize, j: usize| {
+                let (u, v) = (i as f64 / m as f64, j as f64 / m as f64);
+                a + (b - a) * u + (d - a) * v + (c - d - b + a) * (u * v)
+            };
+            for i in 0..m {
+                for j in 0..m {
+                    out.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+                    out.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+                }
+            }
+        }
+        out
+    }
+
+    /// The surface points' density, how near two come, and the largest distance from a point
+    /// of the surface to the nearest of them.
+    struct Coverage {
+        points: usize,
+        /// Points per spacing² of area.
+        density: f64,
+        /// The nearest two points, in spacings.
+        min_apart: f64,
+        /// The largest distance from the surface to a point, in spacings.
+        hole: f64,
+    }
+
+    fn coverage(m: &TriMesh, spacing: f64) -> Coverage {
+        let pts = m.surface_points(spacing);
+        let key = |p: DVec3| (p / spacing).floor().as_i64vec3().to_array();
+        let mut cells: HashMap<[i64; 3], Vec<DVec3>> = HashMap::new();
+        for p in &pts {
+            cells.entry(key(*p)).or_default().push(*p);
+        }
+        let nearest = |p: DVec3| {
+            let k = key(p);
+            let mut best = 2.0 * spacing;
+            for dx in -2..=2 {
+                for dy in -2..=2 {
+                    for dz in -2..=2 {
+                        if let Some(v) = cells.get(&[k[0] + dx, k[1] + dy, k[2] + dz]) {
+                            for q in v {
+                                best = best.min((*q - p).length());
+                            }
+                        }
+                    }
+                }
+            }
+            best
+        };
+        let mut hole: f64 = 0.0;
+        // The reference: every triangle's corners and edge midpoints, and uniformly random
+        // points in it, 16 per spacing² of its area (at least one).
+        let mut seed = 0x2545_F491_4F6C_DD1Du64;
+        let mut uniform = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for t in 0..m.triangle_count() {
+            let [a, b, c] = m.corners(t);
+            for p in [a, b, c, 0.5 * (a + b), 0.5 * (b + c), 0.5 * (c + a)] {
+                hole = hole.max(nearest(p));
+            }
+            let area = 0.5 * (b - a).cross(c - a).length();
+            for _ in 0..((16.0 * area / (spacing * spacing)).ceil() as usize) {
+                let (mut u, mut v) = (uniform(), uniform());
+                if u + v > 1.0 {
+                    (u, v) = (1.0 - u, 1.0 - v);
+                }
+                hole = hole.max(nearest(a + (b - a) * u + (c - a) * v));
+            }
+        }
+        let mut min_nn = f64::INFINITY;
+        for (i, p) in pts.iter().enumerate() {
+            let k = key(*p);
+            for dx in -1..=1 {
+                for dy in -1..=1 {
+                    for dz in -1..=1 {
+                        if let Some(v) = cells.get(&[k[0] + dx, k[1] + dy, k[2] + dz]) {
+                            for q in v {
+                                if q != &pts[i] {
+                                    min_nn = min_nn.min((*q - *p).length());
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        Coverage {
+            points: pts.len(),
+            density: pts.len() as f64 * spacing * spacing / m.area(),
+            min_apart: min_nn / spacing,
+            hole: hole / spacing,
+        }
+    }
+
+    #[test]
+    fn surface_points_keep_their_density_and_cover_slivers_fans_and_small_triangles() {
+        let s = 0.1;
+        let (lo, hi) = (DVec3::ZERO, DVec3::new(2.0, 1.0, 1.0));
+        let cases = [
+            ("box", TriMesh::new(&box_triangles(lo, hi)).unwrap()),
+            (
+                "box, 0.05 m cells",
+                TriMesh::new(&fine_box(lo, hi, 40)).unwrap(),
+            ),
+            (
+                "box, 0.01 m cells",
+                TriMesh::new(&fine_box(lo, hi, 200)).unwrap(),
+            ),
+            (
+                "prism, 192 sides",
+                TriMesh::new(&prism(0.8, 4.0, 192)).unwrap(),
+            ),
+            (
+                "prism, 1000 sides",
+                TriMesh::new(&prism(0.8, 1.0, 1000)).unwrap(),
+            ),
+            (
+                "icosphere r = 1, 4 levels",
+                TriMesh::new(&icosphere(1.0, 4)).unwrap(),
+            ),
+            (
+                "icosphere r = 1, 6 levels",
+                TriMesh::new(&icosphere(1.0, 6)).unwrap(),
+            ),
+        ];
+        for (name, m) in &cases {
+            let c = coverage(m, s);
+            println!(
+                "{name:26} {:6} triangles: {:5} points, {:.3} per spacing², nearest two {:.3}, \
+                 largest hole {:.3} spacing",
+                m.triangle_count(),
+                c.points,
+                c.density,
+                c.min_apart,
+                c.hole
+            );
+            assert!(
+                (c.density - 1.0).abs() < 0.01,
+                "{name}: density {}",
+                c.density
+            );
+            assert!(c.min_apart >= 0.5 - 1e-9, "{name}: {} apart", c.min_apart);
+            assert!(c.hole < 1.25, "{name}: hole {}", c.hole);
+        }
     }
 }
