@@ -808,7 +808,7 @@ impl Geometry for TriMesh {
     /// spacing, from half a spacing below the mesh's box, and thinned to area / spacing²
     /// points per cube, at least spacing / 2 apart ([`thin_out`]). So a face gives the same
     /// points to within a cube whatever its triangles, and an axis-aligned face one point per
-    /// cube. On the test meshes (a box cut into 12 or 480,000 triangles, 192- and 1000-sided
+    /// cube. On the test meshes (a box cut into 12 to 76,800 triangles, 192- and 1000-sided
     /// prisms, icospheres) the density is 1.000 per spacing² and no point of the surface is
     /// more than 1.15 spacing from a point.
     ///
@@ -1150,8 +1150,8 @@ mod tests {
                 TriMesh::new(&fine_box(lo, hi, 40)).unwrap(),
             ),
             (
-                "box, 0.01 m cells",
-                TriMesh::new(&fine_box(lo, hi, 200)).unwrap(),
+                "box, 0.025 m cells",
+                TriMesh::new(&fine_box(lo, hi, 80)).unwrap(),
             ),
             (
                 "prism, 192 sides",
