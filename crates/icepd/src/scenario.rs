@@ -414,19 +414,14 @@ pub fn with_paths_from(text: &str, dir: &std::path::Path) -> String {
     if shape.get("kind").and_then(|k| k.as_str()) != Some("mesh") {
         return text.to_string();
     }
-    let Some(file) = shape.get("file").and_then(|f| f.as_str()) else {
+    let Some(file) = shape.get("file").filter(|f| {
+        f.as_str()
+            .is_some_and(|f| !std::path::Path::new(f).is_absolute())
+    }) else {
         return text.to_string();
     };
-    let path = std::path::Path::new(file);
-    if path.is_absolute() {
-        return text.to_string();
-    }
-    let joined = dir.join(path);
-    let absolute = std::path::absolute(&joined).unwrap_or(joined);
-    shape.insert(
-        "file".into(),
-        toml::Value::String(absolute.to_string_lossy().into_owned()),
-    );
+    let (_, anchored) = anchor_setting((MESH_FILE_KEY.into(), file.clone()), dir);
+    shape.insert("file".into(), anchored);
     toml::to_string(&doc).unwrap_or_else(|_| text.to_string())
 }
 
