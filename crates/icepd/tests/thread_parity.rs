@@ -1,0 +1,144 @@
+//! A whole run gives the same results on any number of threads: the kernel and the ice–ice
+//! contact have their own bitwise tests (`kernel.rs`, `ice_contact.rs`); this one runs every
+//! part of a step together — bow contact with friction and the crushing cap, the water's
+//! forces (hydrostatic sheet, drag, added mass), ice–ice contact, fracture, the energy
+//! tallies, hull panels and fragments — and compares every file the run writes.
+mod common;
+
+use icepd::scenario::Scenario;
+use icepd::sim::{self, RunOptions, RunOutcome};
+use std::path::Path;
+
+/// A coarse bow into 0.6 m ice with the full model, long enough to break the sheet
+/// (each particle model of the hull in turn).
+fn scenario(structure_model: &str) -> Scenario {
+    let text = format!(
+        r#"
+[ice]
+length_m = 6.0
+width_m = 8.0
+thickness_m = 0.6
+layers = 3
+surface_correction = "energy-bending"
+partial_volume = "linear"
+fixed_edges = ["x+", "y-", "y+"]
+
+[water]
+drag_coefficient = 1.0
+buoyancy = "hydrostatic"
+added_mass_factor = 1.0
+
+[contact]
+crushing_pressure_pa = 1.0e6
+friction = 0.15
+structure_model = "{structure_model}"
+
+[structure]
+speed_m_per_s = 3.0
+start_gap_m = 0.05
+
+[structure.shape]
+kind = "ship_bow"
+length_m = 5.0
+breadth_m = 5.0
+depth_m = 3.0
+draught_m = 1.8
+stem_angle_deg = 20.0
+waterline_angle_deg = 20.0
+
+[run]
+duration_s = 0.6
+load_every = 10
+snapshot_interval_s = 0.3
+log_every = 100000
+vtk = false
+images = false
+"#
+    );
+    Scenario::from_toml(&text).unwrap()
+}
+
+/// Runs `s` into `dir` on a pool of `threads` threads.
+fn run_on(s: &Scenario, dir: &Path, threads: usize) {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(|| {
+            assert_eq!(rayon::current_num_threads(), threads);
+            match sim::run_with(s, dir, &RunOptions::default(), |_| {}).unwrap() {
+                RunOutcome::Completed(_) => {}
+                other => panic!("the run did not complete: {other:?}"),
+            }
+        });
+}
+
+/// `summary.json` without what depends on the machine and the moment (wall time, memory,
+/// threads, the time per part of a step).
+fn physics_summary(dir: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let obj = v.as_object_mut().unwrap();
+    obj.retain(|k, _| {
+        !(k.contains("wall")
+            || k.contains("memory")
+            || k.contains("thread")
+            || k == "timings"
+            || k == "ms_per_step")
+    });
+    v
+}
+
+fn assert_runs_agree(structure_model: &str) {
+    let s = scenario(structure_model);
+    let root = common::tempdir(&format!("thread-parity-{structure_model}"));
+    let (one, two, three) = (root.join("1"), root.join("2"), root.join("3"));
+    run_on(&s, &one, 1);
+    run_on(&s, &two, 2);
+    run_on(&s, &three, 3);
+
+    let summary = physics_summary(&one);
+    let broken = summary["broken_bonds"].as_u64().unwrap();
+    let mean = summary["mean_resistance_n"].as_f64().unwrap();
+    println!("{structure_model}: mean resistance {mean:.1} N, {broken} broken bonds");
+    // The comparison is only worth something if the run broke ice and loaded the hull.
+    assert!(broken > 100, "{structure_model}: only {broken} bonds broke");
+    assert!(mean > 0.0, "{structure_model}: mean resistance {mean} N");
+
+    for other in [&two, &three] {
+        for file in [
+            "ice_load.csv",
+            "fragments.csv",
+            "energy.csv",
+            "hull_panels.csv",
+        ] {
+            let (a, b) = (
+                std::fs::read(one.join(file)).unwrap(),
+                std::fs::read(other.join(file)).unwrap(),
+            );
+            assert!(!a.is_empty(), "{file} is empty");
+            assert!(
+                a == b,
+                "{structure_model}: {file} differs between 1 thread and {}",
+                other.display()
+            );
+        }
+        assert_eq!(
+            summary,
+            physics_summary(other),
+            "{structure_model}: summary.json differs between 1 thread and {}",
+            other.display()
+        );
+    }
+    let _ = std::fs::remove_dir_all(&root);
+}
+
+#[test]
+fn a_full_model_bow_run_is_bitwise_the_same_on_1_2_and_3_threads() {
+    assert_runs_agree("surface");
+}
+
+#[test]
+fn a_particle_hull_run_is_bitwise_the_same_on_1_2_and_3_threads() {
+    assert_runs_agree("particles");
+}
