@@ -214,6 +214,17 @@ pub fn check(a: &CheckArgs) -> Result<()> {
                 "waterline_entrance_m": m.waterline_entrance_m,
             });
         }
+        if let Some(m) = &s.structure.mount {
+            v["mount"] = serde_json::json!({
+                "mass_kg": m.mass_kg,
+                "natural_frequency_hz": m.natural_frequency_hz,
+                "damping_ratio": m.damping_ratio,
+                "stiffness_n_per_m": m.stiffness_n_per_m(),
+                "damping_n_s_per_m": m.damping_n_s_per_m(),
+                "directions": m.directions,
+                "steps_per_period": 1.0 / (m.natural_frequency_hz * r.dt_s),
+            });
+        }
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
         println!("scenario: {}", s.title);
@@ -248,6 +259,23 @@ pub fn check(a: &CheckArgs) -> Result<()> {
                 } else {
                     ""
                 }
+            );
+        }
+        if let Some(m) = &s.structure.mount {
+            println!(
+                "mount: {:.4e} kg at {} Hz, damping ratio {} (k = {:.4e} N/m, c = {:.4e} N s/m), free along {}; 1 MN moves it {:.3} mm; {:.0} steps a period",
+                m.mass_kg,
+                m.natural_frequency_hz,
+                m.damping_ratio,
+                m.stiffness_n_per_m(),
+                m.damping_n_s_per_m(),
+                m.directions
+                    .iter()
+                    .map(|a| format!("{a:?}").to_lowercase())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                1e9 / m.stiffness_n_per_m(),
+                1.0 / (m.natural_frequency_hz * r.dt_s)
             );
         }
         println!(

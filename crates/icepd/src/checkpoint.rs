@@ -32,8 +32,9 @@ pub const MAGIC: [u8; 8] = *b"ICEPDCKP";
 /// version 4 the structure's work on the fixed edges' held particles (one f64); version 5 the
 /// added mass shed (one f64); version 6 the hull panels' maxima since the last load row (a
 /// count, then side, pressure, force and area per panel size); version 7 the most downward
-/// vertical load so far (one f64).
-pub const VERSION: u32 = 7;
+/// vertical load so far (one f64); version 8 a compliant structure's mount state (18 f64) and
+/// its offsets at the load rows (two f64 series), written only for a scenario with a mount.
+pub const VERSION: u32 = 8;
 /// The oldest version this build still reads (a version-1 checkpoint resumes with the broken
 /// bonds' energy unknown, versions 1 to 3 with the dissipated energy unknown, versions 1 to 6
 /// with the most downward vertical load unknown).

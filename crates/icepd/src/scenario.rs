@@ -280,6 +280,11 @@ pub struct StructureConfig {
     /// Lateral offset of the track from the sheet's centreline (m).
     #[serde(default)]
     pub track_offset_m: f64,
+    /// A compliant structure: carried on a spring and a damper by a carriage that moves at
+    /// the speed above (`bodies::Mount`); none = rigid, moving exactly as prescribed (the
+    /// paper).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mount: Option<crate::bodies::MountConfig>,
 }
 
 fn default_gap() -> f64 {
@@ -888,6 +893,15 @@ impl Scenario {
                 self.structure.start_gap_m,
                 "must be ≥ 0: a negative gap would start the structure inside the ice",
             ));
+        }
+        if let Some(m) = &self.structure.mount {
+            m.validate().map_err(|e| {
+                bad(
+                    &format!("structure.mount.{}", e.key),
+                    e.value.clone(),
+                    e.allowed.clone(),
+                )
+            })?;
         }
         if !self.structure.track_offset_m.is_finite() {
             return Err(bad(

@@ -96,8 +96,7 @@ fn bounded_structure_contact_matches_the_plain_pass() {
             &sp,
             Some(&shape),
             origin,
-            time,
-            velocity.length(),
+            velocity.length() * time,
             sliding,
             &params,
         );

@@ -13,6 +13,7 @@ mod axisym;
 mod bow;
 mod config;
 pub mod mesh;
+mod mount;
 mod sampling;
 
 pub use axisym::{Cone, ConeBreaking, Sphere, VerticalCylinder};
@@ -21,6 +22,7 @@ pub use config::{
     BodyConfigError, ConeConfig, MeshConfig, RigidBodyConfig, ShapeConfig, ShipBowConfig,
     SphereConfig, VerticalCylinderConfig,
 };
+pub use mount::{Mount, MountAxis, MountConfig, MountConfigError};
 
 use glam::DVec3;
 use sampling::distance_to_aabb;

@@ -452,7 +452,8 @@ impl StructureContact {
         }
     }
 
-    /// [`structure_ice_with`] for a structure moving at `speed` (m/s) at `time`; the
+    /// [`structure_ice_with`] for a structure that has run a path of at most `travel` (m)
+    /// since t = 0 (a bound growing with time: speed × time for a prescribed motion); the
     /// particle-wall model (or no shape) takes the plain path.
     #[allow(clippy::too_many_arguments)]
     pub fn apply(
@@ -463,8 +464,7 @@ impl StructureContact {
         structure: &StructureParticles,
         shape: Option<&crate::bodies::Shape>,
         origin: DVec3,
-        time: f64,
-        speed: f64,
+        travel: f64,
         sliding: Sliding,
         params: &ContactParams,
     ) -> [f64; 3] {
@@ -513,8 +513,6 @@ impl StructureContact {
         let box_hi: [f64; 3] =
             std::array::from_fn(|k| grid.origin[k] + grid.dims[k] as f64 * grid.cell);
         const CH: usize = 2048;
-        // The structure's travel since t = 0 (prescribed, constant speed).
-        let travel = speed * time;
         let vel = &body.v;
         let [fx, fy, fz] = body.force.split_mut();
         // Per chunk: load, particles evaluated, blocks skipped, power, recorded forces.

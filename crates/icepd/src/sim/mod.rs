@@ -3,7 +3,7 @@
 
 use crate::analysis;
 use crate::analysis::panels::{HullPanels, PanelLoad};
-use crate::bodies::{Geometry, RigidBody, Shape};
+use crate::bodies::{Geometry, Mount, RigidBody, Shape};
 use crate::bonds::{PdBody, Real};
 use crate::checkpoint::{self, CheckpointError, Decoder, Encoder};
 use crate::contact::{self, IceContact, StructureContact, StructureParticles};
@@ -37,6 +37,9 @@ pub struct Simulation {
     pub ice: PdBody,
     pub bc: BoundaryGroups,
     pub structure: RigidBody,
+    /// The spring and damper a compliant structure rides on (`structure.mount`); None: the
+    /// structure moves exactly as `structure` prescribes.
+    pub mount: Option<Mount>,
     pub structure_particles: StructureParticles,
     /// Per-particle distance bounds of the exact-surface contact (derived state).
     pub structure_contact: StructureContact,
@@ -403,6 +406,11 @@ impl Simulation {
         let stiff = contact::contact_stiffness(ice.micro_modulus, dx, &s.contact);
         let stable_dt = ice.stable_time_step(stiff);
         let dt = s.run.dt_s.unwrap_or(s.run.safety * stable_dt);
+        // A compliant structure's oscillation must be resolved too (100 steps a period).
+        let dt = match &s.structure.mount {
+            Some(m) => dt.min(m.max_time_step_s()),
+            None => dt,
+        };
         // Extreme but individually valid inputs can still make the step degenerate; refuse a
         // run that could not finish rather than loop for ever.
         let steps = s.run.duration_s / dt;
@@ -454,6 +462,7 @@ impl Simulation {
             ice,
             bc,
             structure,
+            mount: s.structure.mount.as_ref().map(Mount::new),
             structure_particles,
             xref,
             pos,
@@ -669,6 +678,9 @@ impl Simulation {
         );
         self.time += dt;
         self.step += 1;
+        if let Some(m) = &mut self.mount {
+            m.drift(dt);
+        }
         let t1 = Instant::now();
         let broken_before = self.ice.broken_pairs.len();
         self.ice.compute_bond_forces();
@@ -697,6 +709,9 @@ impl Simulation {
         );
         let t3 = Instant::now();
         let (t4, t5) = self.contact_forces();
+        if let Some(m) = &mut self.mount {
+            m.kick(self.load, dt);
+        }
         // Last: the added mass turns the sheet's forces into its accelerations.
         if let (Some(a), Some(w)) = (&self.added_mass, &self.water_faces) {
             a.apply(&mut self.ice, w);
@@ -757,7 +772,7 @@ impl Simulation {
             &self.pos,
             &self.structure_particles,
             Some(&self.structure.shape),
-            self.structure.origin_at(self.time),
+            self.structure_origin(),
             &self.scenario.contact,
         );
         let ice_contact_j =
@@ -786,6 +801,35 @@ impl Simulation {
         }
     }
 
+    /// Where the structure's body origin is now (m): the prescribed motion, plus the offset
+    /// on its mount.
+    pub fn structure_origin(&self) -> DVec3 {
+        let carriage = self.structure.origin_at(self.time);
+        match &self.mount {
+            Some(m) => carriage + m.offset,
+            None => carriage,
+        }
+    }
+
+    /// The structure's velocity now (m/s): the prescribed one, plus its velocity on its mount
+    /// (the half-step velocity during a step's contact, the step's end one after).
+    pub fn structure_velocity(&self) -> DVec3 {
+        match &self.mount {
+            Some(m) => self.structure.velocity + m.velocity,
+            None => self.structure.velocity,
+        }
+    }
+
+    /// A bound on the length of the structure's path since t = 0 (m), growing with time: the
+    /// prescribed travel plus the path run on the mount (the contact's skips rely on it).
+    pub fn structure_travel(&self) -> f64 {
+        let carriage = self.structure.velocity.length() * self.time;
+        match &self.mount {
+            Some(m) => carriage + m.path_m,
+            None => carriage,
+        }
+    }
+
     /// Whether a half kick is pending ([`Simulation::step_deferring_kick`]).
     pub fn kick_pending(&self) -> bool {
         self.kick_pending
@@ -808,7 +852,8 @@ impl Simulation {
             );
         }
         let t_ice = Instant::now();
-        let origin = self.structure.origin_at(self.time);
+        let origin = self.structure_origin();
+        let (travel, velocity) = (self.structure_travel(), self.structure_velocity());
         self.structure_contact.record = self.record_panels;
         self.load = self.structure_contact.apply(
             &mut self.ice,
@@ -817,12 +862,8 @@ impl Simulation {
             &self.structure_particles,
             Some(&self.structure.shape),
             origin,
-            self.time,
-            self.structure.velocity.length(),
-            contact::Sliding {
-                velocity: self.structure.velocity,
-                dt,
-            },
+            travel,
+            contact::Sliding { velocity, dt },
             &self.scenario.contact,
         );
         if self.record_panels {

@@ -29,6 +29,28 @@ pub(super) fn plot_loads(
     Ok(())
 }
 
+/// `DIR/plots/mount.png`: a compliant structure's offset from its carriage against time (mm).
+pub(super) fn plot_mount(dir: &Path, ts: &[f64], x: &[f64], y: &[f64]) -> Result<(), SimError> {
+    if ts.is_empty() {
+        return Ok(());
+    }
+    make_plots_dir(dir)?;
+    let mm = |v: &[f64]| v.iter().map(|x| x * 1e3).collect::<Vec<f64>>();
+    let mut series = vec![output::Series::new("x (along)", ts.to_vec(), mm(x))];
+    if y.iter().any(|v| *v != 0.0) {
+        series.push(output::Series::new("y (across)", ts.to_vec(), mm(y)));
+    }
+    let plot = output::LinePlot {
+        title: "Structure on its mount: offset from the carriage".into(),
+        x_label: "time (s)".into(),
+        y_label: "offset (mm)".into(),
+        series,
+        ..Default::default()
+    };
+    output::line_plot_png(dir.join("plots").join("mount.png"), &plot)?;
+    Ok(())
+}
+
 /// Redraws `DIR/plots/ice_load.png` from `DIR/ice_load.csv`, as `run` draws it at the end of a
 /// run (for results drawn by an earlier version, or a run stopped before its end), and
 /// `DIR/plots/panel_pressure.png` from `DIR/hull_panels.csv` where that file is there with rows
@@ -133,7 +155,7 @@ pub(super) fn snapshot(
             .with_vector("velocity", &vel[..]);
         p.write_frame(sim.time, &frame)?;
     }
-    let o = sim.structure.origin_at(sim.time);
+    let o = sim.structure_origin();
     let spts: Vec<[f32; 3]> = sim
         .structure_particles
         .points

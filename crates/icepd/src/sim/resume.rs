@@ -35,6 +35,10 @@ pub(super) struct LoopState {
     pub(super) pvd_structure: Vec<(f64, String)>,
     /// Per panel size, the most loaded hull panel since the last CSV row (empty at a row).
     pub(super) panel_peak: Vec<crate::analysis::panels::PanelLoad>,
+    /// A compliant structure's offset from its carriage at each row (m; empty without a
+    /// mount).
+    pub(super) mount_x: Vec<f64>,
+    pub(super) mount_y: Vec<f64>,
 }
 
 impl LoopState {
@@ -63,6 +67,8 @@ impl LoopState {
             pvd_ice: Vec::new(),
             pvd_structure: Vec::new(),
             panel_peak: Vec::new(),
+            mount_x: Vec::new(),
+            mount_y: Vec::new(),
         }
     }
 
@@ -146,6 +152,9 @@ impl LoopState {
             pvd_structure,
             // Written after the rest of the payload (format 6), read by `read_checkpoint`.
             panel_peak: Vec::new(),
+            // Written after the rest of the payload (format 8), read by `read_checkpoint`.
+            mount_x: Vec::new(),
+            mount_y: Vec::new(),
         })
     }
 }
@@ -195,6 +204,15 @@ pub(super) fn write_checkpoint(
         }
         // Format 7: the most downward vertical load so far.
         e.f64(st.min_vert)?;
+        // Format 8: a compliant structure's mount and its offsets at the rows (only with a
+        // mount, which the scenario, and so the checkpoint's hash, says).
+        if let Some(m) = &sim.mount {
+            for v in m.state() {
+                e.f64(v)?;
+            }
+            e.f64s(&st.mount_x)?;
+            e.f64s(&st.mount_y)?;
+        }
         Ok(())
     })?;
     Ok(n)
@@ -330,6 +348,25 @@ pub(super) fn read_checkpoint(dir: &Path, sim: &mut Simulation) -> Result<LoopSt
         }
         if header.version >= 7 {
             st.min_vert = d.f64()?;
+        }
+        if let Some(m) = &mut sim.mount {
+            // Mounts came with format 8: an older checkpoint cannot be of a scenario with one.
+            if header.version < 8 {
+                return Err(CheckpointError::Mismatch(format!(
+                    "format {} has no structure mount",
+                    header.version
+                )));
+            }
+            let mut state = [0.0; 18];
+            for v in &mut state {
+                *v = d.f64()?;
+            }
+            m.set_state(&state);
+            st.mount_x = d.f64s()?;
+            st.mount_y = d.f64s()?;
+            if st.mount_x.len() != st.ts.len() || st.mount_y.len() != st.ts.len() {
+                return Err(CheckpointError::Corrupt("mount series lengths".into()));
+            }
         }
         Ok(st)
     })?;

@@ -82,6 +82,88 @@ pub struct RunSummary {
     /// A power law p = C·Aᵏ through `max_panel_pressures` against the panel area a²
     /// (`analysis::panels::PressureAreaFit`); null with fewer than two sizes in contact.
     pub panel_pressure_area: Option<analysis::panels::PressureAreaFit>,
+    /// A compliant structure's motion on its mount (`structure.mount`); absent for a rigid one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mount: Option<MountSummary>,
+}
+
+/// How a compliant structure moved on its mount (`summary.json` `mount`). Offsets are from
+/// the carriage, from the rows of `ice_load.csv` over `mean_window_s`.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct MountSummary {
+    pub mass_kg: f64,
+    pub natural_frequency_hz: f64,
+    pub damping_ratio: f64,
+    pub stiffness_n_per_m: f64,
+    pub damping_n_s_per_m: f64,
+    /// Mean offset along x (m), and what the mean longitudinal load alone would give on the
+    /// spring, F̄x / k (m): the two agree once the motion is steady (mean ẍ and ẋ vanish).
+    pub mean_x_m: f64,
+    pub static_x_m: f64,
+    pub std_x_m: f64,
+    /// Largest |offset| along x over the window (m).
+    pub max_abs_x_m: f64,
+    /// The same across (m), 0 unless `y` is a mount direction.
+    pub mean_y_m: f64,
+    pub std_y_m: f64,
+    pub max_abs_y_m: f64,
+    /// Dominant frequency of the x offset over the window (Hz; null when none is resolved,
+    /// `analysis::dominant_period`), to set against the natural frequency (lock-in) and the
+    /// load's.
+    pub dominant_frequency_x_hz: Option<f64>,
+    /// Dominant frequency of the longitudinal load over the window (Hz), the same way.
+    pub load_frequency_hz: Option<f64>,
+    /// Where the ice's work on the mount went (J): the mass's kinetic energy relative to the
+    /// carriage, the spring's energy, the damper's dissipation, and the rest (integration
+    /// error).
+    pub ice_work_j: f64,
+    pub kinetic_j: f64,
+    pub spring_j: f64,
+    pub damping_j: f64,
+    pub remainder_j: f64,
+}
+
+/// The mount's summary from the run's rows ([`MountSummary`]).
+fn mount_summary(sim: &Simulation, st: &LoopState, w: [f64; 2]) -> Option<MountSummary> {
+    let m = sim.mount.as_ref()?;
+    let c = sim.scenario.structure.mount.as_ref()?;
+    let in_window = |ys: &[f64]| -> Vec<f64> {
+        st.ts
+            .iter()
+            .zip(ys)
+            .filter(|(t, _)| **t >= w[0] && **t <= w[1])
+            .map(|(_, v)| *v)
+            .collect()
+    };
+    let max_abs = |ys: &[f64]| in_window(ys).iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let sample_dt = sim.dt * sim.scenario.run.load_every as f64;
+    let frequency = |ys: &[f64]| {
+        let period = analysis::dominant_period(&in_window(ys), sample_dt);
+        (period.is_finite() && period > 0.0).then(|| 1.0 / period)
+    };
+    let k = m.stiffness_n_per_m;
+    let (kinetic_j, spring_j) = (m.kinetic_j(), m.spring_j());
+    Some(MountSummary {
+        mass_kg: c.mass_kg,
+        natural_frequency_hz: c.natural_frequency_hz,
+        damping_ratio: c.damping_ratio,
+        stiffness_n_per_m: k,
+        damping_n_s_per_m: m.damping_n_s_per_m,
+        mean_x_m: analysis::window_mean(&st.ts, &st.mount_x, w[0], w[1]),
+        static_x_m: analysis::window_mean(&st.ts, &st.fx, w[0], w[1]) * m.free.x / k,
+        std_x_m: analysis::window_std(&st.ts, &st.mount_x, w[0], w[1]),
+        max_abs_x_m: max_abs(&st.mount_x),
+        mean_y_m: analysis::window_mean(&st.ts, &st.mount_y, w[0], w[1]),
+        std_y_m: analysis::window_std(&st.ts, &st.mount_y, w[0], w[1]),
+        max_abs_y_m: max_abs(&st.mount_y),
+        dominant_frequency_x_hz: frequency(&st.mount_x),
+        load_frequency_hz: frequency(&st.fx),
+        ice_work_j: m.ice_work_j,
+        kinetic_j,
+        spring_j,
+        damping_j: m.damping_j,
+        remainder_j: m.ice_work_j - kinetic_j - spring_j - m.damping_j,
+    })
 }
 
 /// The most loaded hull panel of one size over a run.
@@ -229,6 +311,24 @@ const LOAD_COLUMNS: [&str; 7] = [
     "structure_x_m",
     "broken_bonds",
 ];
+
+/// Columns `ice_load.csv` has after [`LOAD_COLUMNS`] for a compliant structure: its offset
+/// from the carriage and its velocity relative to it, at the row's step.
+const MOUNT_COLUMNS: [&str; 4] = [
+    "mount_x_m",
+    "mount_y_m",
+    "mount_vx_m_per_s",
+    "mount_vy_m_per_s",
+];
+
+/// The columns of a run's `ice_load.csv`.
+fn load_columns(sim: &Simulation) -> Vec<&'static str> {
+    let mut c = LOAD_COLUMNS.to_vec();
+    if sim.mount.is_some() {
+        c.extend(MOUNT_COLUMNS);
+    }
+    c
+}
 
 /// Columns of `energy.csv`: the energy budget ([`EnergyBudget`]) at each log line; NaN where a
 /// term is not known (a run resumed from an older checkpoint).
@@ -548,7 +648,7 @@ pub fn run_with(
             let st = read_checkpoint(dir, &mut sim)?;
             let csv = CsvWriter::resume(
                 dir.join("ice_load.csv"),
-                &LOAD_COLUMNS,
+                &load_columns(&sim),
                 st.load_rows,
                 FloatFormat::default(),
             )?;
@@ -596,7 +696,7 @@ pub fn run_with(
             };
             (
                 LoopState::new(&run),
-                CsvWriter::create(dir.join("ice_load.csv"), &LOAD_COLUMNS)?,
+                CsvWriter::create(dir.join("ice_load.csv"), &load_columns(&sim))?,
                 CsvWriter::create(dir.join("fragments.csv"), &FRAGMENT_COLUMNS)?,
                 CsvWriter::create(&energy_path, &ENERGY_COLUMNS)?,
                 pi,
@@ -644,7 +744,6 @@ pub fn run_with(
         .then(|| Duration::from_secs_f64(run.checkpoint_every_min * 60.0));
     let mut last_checkpoint = Instant::now();
     let mut checkpoint_step: Option<u64> = opts.resume.then_some(sim.step);
-    let vs = sim.structure.velocity;
     let outcome: Result<Option<RunOutcome>, SimError> = (|| {
         loop {
             let at_interval = run.snapshot_interval_s > 0.0 && sim.time >= st.next_snapshot - 1e-12;
@@ -720,6 +819,7 @@ pub fn run_with(
                     format!("non-finite ice load ({}, {}, {}) N", f[0], f[1], f[2]),
                 ));
             }
+            let vs = sim.structure_velocity();
             st.work_in -= (f[0] * vs.x + f[1] * vs.y + f[2] * vs.z) * sim.dt;
             if st.first_contact.is_none() && (f[0] != 0.0 || f[1] != 0.0 || f[2] != 0.0) {
                 st.first_contact = Some(sim.time);
@@ -747,15 +847,22 @@ pub fn run_with(
             if row_due {
                 let n = st.acc_n as f64;
                 let m = [st.acc[0] / n, st.acc[1] / n, st.acc[2] / n];
-                csv.write_row(&[
+                let mut row = vec![
                     sim.time,
                     m[0],
                     m[1],
                     m[2],
                     -m[0],
-                    sim.structure.origin_at(sim.time).x,
+                    sim.structure_origin().x,
                     sim.ice.bonds_broken() as f64,
-                ])?;
+                ];
+                if let Some(mount) = &sim.mount {
+                    let (o, v) = (mount.offset, mount.velocity);
+                    row.extend([o.x, o.y, v.x, v.y]);
+                    st.mount_x.push(o.x);
+                    st.mount_y.push(o.y);
+                }
+                csv.write_row(&row)?;
                 let mut row = vec![sim.time];
                 for l in &st.panel_peak {
                     row.extend([l.pressure_pa, l.force_n, l.area_m2]);
@@ -830,6 +937,9 @@ pub fn run_with(
             panel_csv.finish()?;
             let summary = finish_summary(&sim, dir, &res, &st, wall, t0);
             plot_loads(dir, &st.ts, &st.fx, &st.fy, &st.fz)?;
+            if sim.mount.is_some() {
+                plot_mount(dir, &st.ts, &st.mount_x, &st.mount_y)?;
+            }
             plot_energy(dir)?;
             plot_panel_pressures(dir, &summary.max_panel_pressures)?;
             let json = serde_json::to_string_pretty(&summary).expect("summary serialises");
@@ -910,6 +1020,7 @@ fn finish_summary(
         energy: sim.energy_budget(st.work_in),
         panel_pressure_area: pressure_area_fit(&panel_maxima),
         max_panel_pressures: panel_maxima,
+        mount: mount_summary(sim, st, [w0, w1]),
     }
 }
 
