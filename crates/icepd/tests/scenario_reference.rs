@@ -136,6 +136,9 @@ kind = "vertical_cylinder"
 radius_m = 0.5
 height_m = 2.0
 waterline_z_m = 1.0
+[structure.mount]
+mass_kg = 1.0e5
+natural_frequency_hz = 2.0
 "#,
     ),
 ];

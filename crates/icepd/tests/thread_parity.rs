@@ -10,8 +10,14 @@ use icepd::sim::{self, RunOptions, RunOutcome};
 use std::path::Path;
 
 /// A coarse bow into 0.6 m ice with the full model, long enough to break the sheet
-/// (each particle model of the hull in turn).
-fn scenario(structure_model: &str) -> Scenario {
+/// (each particle model of the hull in turn), rigid or on the mount `mount` (a TOML table
+/// body).
+fn scenario(structure_model: &str, mount: &str) -> Scenario {
+    let mount = if mount.is_empty() {
+        String::new()
+    } else {
+        format!("[structure.mount]\n{mount}\n")
+    };
     let text = format!(
         r#"
 [ice]
@@ -46,6 +52,7 @@ draught_m = 1.8
 stem_angle_deg = 20.0
 waterline_angle_deg = 20.0
 
+{mount}
 [run]
 duration_s = 0.6
 load_every = 10
@@ -89,9 +96,12 @@ fn physics_summary(dir: &Path) -> serde_json::Value {
     v
 }
 
-fn assert_runs_agree(structure_model: &str) {
-    let s = scenario(structure_model);
-    let root = common::tempdir(&format!("thread-parity-{structure_model}"));
+fn assert_runs_agree(structure_model: &str, mount: &str) {
+    let s = scenario(structure_model, mount);
+    let root = common::tempdir(&format!(
+        "thread-parity-{structure_model}-{}",
+        mount.is_empty()
+    ));
     let (one, two, three) = (root.join("1"), root.join("2"), root.join("3"));
     run_on(&s, &one, 1);
     run_on(&s, &two, 2);
@@ -135,10 +145,18 @@ fn assert_runs_agree(structure_model: &str) {
 
 #[test]
 fn a_full_model_bow_run_is_bitwise_the_same_on_1_2_and_3_threads() {
-    assert_runs_agree("surface");
+    assert_runs_agree("surface", "");
 }
 
 #[test]
 fn a_particle_hull_run_is_bitwise_the_same_on_1_2_and_3_threads() {
-    assert_runs_agree("particles");
+    assert_runs_agree("particles", "");
+}
+
+#[test]
+fn a_bow_on_a_compliant_mount_is_bitwise_the_same_on_1_2_and_3_threads() {
+    assert_runs_agree(
+        "surface",
+        "mass_kg = 2.0e4\nnatural_frequency_hz = 3.0\ndamping_ratio = 0.02\ndirections = [\"x\", \"y\"]",
+    );
 }
