@@ -1829,3 +1829,68 @@ fn export_stl_writes_the_structure_as_a_closed_mesh_that_runs_back() {
         "{out}"
     );
 }
+
+/// A compliant structure: `check` describes its mount, a bad mount is refused with the key,
+/// the value and the range (exit 2, nothing written), and a run writes the mount's columns,
+/// plot and summary.
+#[test]
+fn a_mount_is_described_by_check_refused_when_bad_and_recorded_by_run() {
+    let d = scratch("mount");
+    let mount =
+        "[structure.mount]\nmass_kg = 2.0e4\nnatural_frequency_hz = 3.0\ndamping_ratio = 0.02\n";
+    std::fs::write(d.join("s.toml"), coarse(0.2, mount)).unwrap();
+    let (code, out, err) = icepd(&["check", "s.toml"], &d);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("mount: 2.0000e4 kg at 3 Hz, damping ratio 0.02 (k = 7.1061e6 N/m"),
+        "{out}"
+    );
+    for (set, needle) in [
+        (
+            "structure.mount.mass_kg=-1",
+            "structure.mount.mass_kg = -1: must be in (0, 1e12] kg",
+        ),
+        (
+            "structure.mount.natural_frequency_hz=5000",
+            "structure.mount.natural_frequency_hz = 5000: must be in (0, 1000] Hz",
+        ),
+        (
+            "structure.mount.directions=[\"z\"]",
+            "unknown variant `z`, expected `x` or `y`",
+        ),
+        (
+            "structure.mount.directions=[\"y\", \"y\"]",
+            "structure.mount.directions",
+        ),
+    ] {
+        let (code, _, err) = icepd(&["run", "s.toml", "--out", "bad", "--set", set], &d);
+        assert_eq!(code, 2, "{set}: {err}");
+        assert!(err.contains(needle), "{set}: {err}");
+        assert!(!d.join("bad").exists(), "{set}: nothing is written");
+    }
+    let (code, _, err) = icepd(&["run", "s.toml", "--out", "o", "--threads", "1"], &d);
+    assert_eq!(code, 0, "{err}");
+    let csv = std::fs::read_to_string(d.join("o/ice_load.csv")).unwrap();
+    assert!(
+        csv.starts_with("t_s,fx_n,fy_n,fz_n,resistance_n,structure_x_m,broken_bonds,mount_x_m,mount_y_m,mount_vx_m_per_s,mount_vy_m_per_s\n"),
+        "{}",
+        csv.lines().next().unwrap()
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("o/summary.json")).unwrap()).unwrap();
+    assert_eq!(v["mount"]["natural_frequency_hz"], 3.0);
+    assert!(
+        v["mount"]["max_abs_x_m"].as_f64().unwrap() > 0.0,
+        "{}",
+        v["mount"]
+    );
+    assert!(d.join("o/plots/mount.png").is_file());
+    // A rigid structure's files have neither.
+    std::fs::write(d.join("r.toml"), coarse(0.05, "")).unwrap();
+    let (code, _, err) = icepd(&["run", "r.toml", "--out", "r", "--threads", "1"], &d);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("r/summary.json")).unwrap()).unwrap();
+    assert!(v.get("mount").is_none());
+    assert!(!d.join("r/plots/mount.png").exists());
+}
