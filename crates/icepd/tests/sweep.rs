@@ -1050,3 +1050,61 @@ fn command_line_settings_apply_to_every_case() {
     let e = Sweep::load_with(&p, &bad).unwrap_err().to_string();
     assert!(e.contains("layerz"), "{e}");
 }
+
+/// A sweep of a compliant structure tabulates its motion: `sweep.csv` gets the `mount_`
+/// columns after the energy's (a rigid sweep has none, `tables_and_fits_hold_the_case_results`)
+/// and `sweep.md` a section on the mount, from each case's `summary.json`.
+#[test]
+fn a_sweep_on_a_mount_tabulates_the_structure_s_motion() {
+    let d = scratch("mount");
+    let (_, s) = sweep_file(
+        &d,
+        "mount",
+        r#"
+[set]
+structure.mount.mass_kg = 2.0e4
+structure.mount.damping_ratio = 0.05
+[vary]
+structure.mount.natural_frequency_hz = [2.0, 8.0]
+"#,
+    );
+    let s = s.unwrap();
+    let out = d.join("out");
+    let r = sweep::run(&s, &out, &RunOptions::default(), &quiet).unwrap();
+    assert_eq!(r.results.len(), 2);
+    let rows = csv_rows(&out.join("sweep.csv"));
+    let (max_x, ratio, case) = (
+        col(&rows, "mount_max_abs_x_m"),
+        col(&rows, "mount_velocity_ratio"),
+        col(&rows, "case"),
+    );
+    assert_eq!(col(&rows, "mount_mean_x_m"), col(&rows, "rest_share") + 1);
+    assert_eq!(case, rows[0].len() - 1, "the case name stays last");
+    let x: Vec<f64> = rows[1..]
+        .iter()
+        .map(|r| r[max_x].parse().unwrap())
+        .collect();
+    println!("largest offsets at 2 and 8 Hz: {x:?} m");
+    assert!(x.iter().all(|v| *v > 0.0), "{x:?}");
+    // Sixteen times the stiffness: the stiffer mount moves less.
+    assert!(x[1] < x[0], "{x:?}");
+    for (row, dir) in rows[1..]
+        .iter()
+        .zip(["natural_frequency_hz=2", "natural_frequency_hz=8"])
+    {
+        let summary: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join("cases").join(&row[case]).join("summary.json"))
+                .unwrap(),
+        )
+        .unwrap();
+        let want = summary["mount"]["velocity_ratio"].as_f64().unwrap();
+        let got: f64 = row[ratio].parse().unwrap();
+        assert!(
+            (got / want - 1.0).abs() < 1e-9,
+            "{dir}: {got} against {want}"
+        );
+    }
+    let md = std::fs::read_to_string(out.join("sweep.md")).unwrap();
+    assert!(md.contains("## The structure on its mount"), "{md}");
+    assert!(md.contains("max |ẋ| / v"), "{md}");
+}

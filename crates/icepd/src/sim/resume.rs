@@ -39,6 +39,8 @@ pub(super) struct LoopState {
     /// mount).
     pub(super) mount_x: Vec<f64>,
     pub(super) mount_y: Vec<f64>,
+    /// Its velocity relative to the carriage along x at each row (m/s).
+    pub(super) mount_vx: Vec<f64>,
 }
 
 impl LoopState {
@@ -69,6 +71,7 @@ impl LoopState {
             panel_peak: Vec::new(),
             mount_x: Vec::new(),
             mount_y: Vec::new(),
+            mount_vx: Vec::new(),
         }
     }
 
@@ -155,6 +158,7 @@ impl LoopState {
             // Written after the rest of the payload (format 8), read by `read_checkpoint`.
             mount_x: Vec::new(),
             mount_y: Vec::new(),
+            mount_vx: Vec::new(),
         })
     }
 }
@@ -212,6 +216,7 @@ pub(super) fn write_checkpoint(
             }
             e.f64s(&st.mount_x)?;
             e.f64s(&st.mount_y)?;
+            e.f64s(&st.mount_vx)?;
         }
         Ok(())
     })?;
@@ -364,7 +369,11 @@ pub(super) fn read_checkpoint(dir: &Path, sim: &mut Simulation) -> Result<LoopSt
             m.set_state(&state);
             st.mount_x = d.f64s()?;
             st.mount_y = d.f64s()?;
-            if st.mount_x.len() != st.ts.len() || st.mount_y.len() != st.ts.len() {
+            st.mount_vx = d.f64s()?;
+            if [&st.mount_x, &st.mount_y, &st.mount_vx]
+                .iter()
+                .any(|v| v.len() != st.ts.len())
+            {
                 return Err(CheckpointError::Corrupt("mount series lengths".into()));
             }
         }

@@ -103,14 +103,21 @@ pub struct MountSummary {
     pub std_x_m: f64,
     /// Largest |offset| along x over the window (m).
     pub max_abs_x_m: f64,
+    /// Largest |velocity| along x relative to the carriage over the window (m/s), and that
+    /// over the carriage's speed: in frequency lock-in the structure's velocity amplitude
+    /// reaches about 1–1.5 times the ice's (ISO 19906 A.8.2.6.2), so the ice and the
+    /// structure part and meet again once a cycle.
+    pub max_abs_vx_m_per_s: f64,
+    pub velocity_ratio: f64,
     /// The same across (m), 0 unless `y` is a mount direction.
     pub mean_y_m: f64,
     pub std_y_m: f64,
     pub max_abs_y_m: f64,
     /// Dominant frequency of the x offset over the window (Hz; null when none is resolved,
     /// `analysis::dominant_period`), to set against the natural frequency (lock-in) and the
-    /// load's.
+    /// load's; and over the natural frequency.
     pub dominant_frequency_x_hz: Option<f64>,
+    pub frequency_ratio: Option<f64>,
     /// Dominant frequency of the longitudinal load over the window (Hz), the same way.
     pub load_frequency_hz: Option<f64>,
     /// Where the ice's work on the mount went (J): the mass's kinetic energy relative to the
@@ -153,10 +160,13 @@ fn mount_summary(sim: &Simulation, st: &LoopState, w: [f64; 2]) -> Option<MountS
         static_x_m: analysis::window_mean(&st.ts, &st.fx, w[0], w[1]) * m.free.x / k,
         std_x_m: analysis::window_std(&st.ts, &st.mount_x, w[0], w[1]),
         max_abs_x_m: max_abs(&st.mount_x),
+        max_abs_vx_m_per_s: max_abs(&st.mount_vx),
+        velocity_ratio: max_abs(&st.mount_vx) / sim.structure.velocity.length(),
         mean_y_m: analysis::window_mean(&st.ts, &st.mount_y, w[0], w[1]),
         std_y_m: analysis::window_std(&st.ts, &st.mount_y, w[0], w[1]),
         max_abs_y_m: max_abs(&st.mount_y),
         dominant_frequency_x_hz: frequency(&st.mount_x),
+        frequency_ratio: frequency(&st.mount_x).map(|f| f / c.natural_frequency_hz),
         load_frequency_hz: frequency(&st.fx),
         ice_work_j: m.ice_work_j,
         kinetic_j,
@@ -861,6 +871,7 @@ pub fn run_with(
                     row.extend([o.x, o.y, v.x, v.y]);
                     st.mount_x.push(o.x);
                     st.mount_y.push(o.y);
+                    st.mount_vx.push(v.x);
                 }
                 csv.write_row(&row)?;
                 let mut row = vec![sim.time];

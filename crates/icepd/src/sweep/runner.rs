@@ -99,6 +99,51 @@ pub struct CaseResult {
     pub critical_stretch_compression: f64,
     /// Values of [`ENERGY_COLUMNS`], in order.
     pub energy: [f64; ENERGY_COLUMNS.len()],
+    /// Values of [`MOUNT_COLUMNS`] for a compliant structure (`summary.json` `mount`), in
+    /// order; None for a rigid one.
+    pub mount: Option<[f64; MOUNT_COLUMNS.len()]>,
+}
+
+/// The columns `sweep.csv` has, after the energy's, when a case's structure is on a mount:
+/// `summary.json` `mount` fields, prefixed `mount_`.
+pub const MOUNT_COLUMNS: [&str; 8] = [
+    "mount_mean_x_m",
+    "mount_std_x_m",
+    "mount_max_abs_x_m",
+    "mount_max_abs_vx_m_per_s",
+    "mount_velocity_ratio",
+    "mount_dominant_frequency_x_hz",
+    "mount_frequency_ratio",
+    "mount_load_frequency_hz",
+];
+
+/// The fields of `mount` in `summary.json` a sweep reads.
+#[derive(serde::Deserialize)]
+struct MountFields {
+    mean_x_m: Option<f64>,
+    std_x_m: Option<f64>,
+    max_abs_x_m: Option<f64>,
+    max_abs_vx_m_per_s: Option<f64>,
+    velocity_ratio: Option<f64>,
+    dominant_frequency_x_hz: Option<f64>,
+    frequency_ratio: Option<f64>,
+    load_frequency_hz: Option<f64>,
+}
+
+impl MountFields {
+    fn values(&self) -> [f64; MOUNT_COLUMNS.len()] {
+        [
+            self.mean_x_m,
+            self.std_x_m,
+            self.max_abs_x_m,
+            self.max_abs_vx_m_per_s,
+            self.velocity_ratio,
+            self.dominant_frequency_x_hz,
+            self.frequency_ratio,
+            self.load_frequency_hz,
+        ]
+        .map(|v| v.unwrap_or(f64::NAN))
+    }
 }
 
 impl CaseResult {
@@ -151,6 +196,9 @@ struct SummaryFields {
     /// Absent from summaries written before the energy budget (session 20).
     #[serde(default)]
     energy: Option<EnergyFields>,
+    /// Absent for a rigid structure.
+    #[serde(default)]
+    mount: Option<MountFields>,
 }
 
 /// The fields of `energy` in `summary.json` a sweep reads; each absent from summaries written
@@ -750,6 +798,7 @@ fn read_result(dir: &Path, case: &Case) -> Result<CaseResult, SweepError> {
         energy: s
             .energy
             .map_or([f64::NAN; ENERGY_COLUMNS.len()], |e| e.shares()),
+        mount: s.mount.map(|m| m.values()),
     })
 }
 

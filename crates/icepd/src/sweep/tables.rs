@@ -71,6 +71,45 @@ fn energy_md(s: &mut String, sweep: &Sweep, results: &[CaseResult]) {
     }
 }
 
+/// The section of `sweep.md` on a compliant structure's motion, if any case has a mount.
+fn mount_md(s: &mut String, sweep: &Sweep, results: &[CaseResult]) {
+    if !results.iter().any(|r| r.mount.is_some()) {
+        return;
+    }
+    s.push_str("\n## The structure on its mount\n\n");
+    s.push_str("Each case's offset from its carriage along x over the mean window (`summary.json` `mount`, docs/model.md \"Compliant structures\"): mean, standard deviation and largest, the largest velocity relative to the carriage and that over the carriage's speed (about 1–1.5 in frequency lock-in), the offset's dominant frequency and that over the natural frequency, and the longitudinal load's dominant frequency. — for a rigid case or a frequency not resolved.\n\n");
+    let mut head: Vec<String> = sweep.varied.iter().map(|k| format!("`{k}`")).collect();
+    head.extend(
+        [
+            "mean x (mm)",
+            "sd x (mm)",
+            "max |x| (mm)",
+            "max |ẋ| (m/s)",
+            "max |ẋ| / v",
+            "f_x (Hz)",
+            "f_x / f_n",
+            "f_load (Hz)",
+            "case",
+        ]
+        .map(String::from),
+    );
+    s.push_str(&format!("| {} |\n", head.join(" | ")));
+    s.push_str(&format!("|{}\n", "---|".repeat(head.len())));
+    for r in results {
+        let Some(c) = case_of(sweep, r) else { continue };
+        let mut row = md_varied(c);
+        match r.mount {
+            Some(m) => {
+                row.extend(m[..3].iter().map(|v| md_num(v * 1e3)));
+                row.extend(m[3..].iter().map(|v| md_num(*v)));
+            }
+            None => row.extend(std::iter::repeat_n("—".to_string(), MOUNT_COLUMNS.len())),
+        }
+        row.push(c.name.clone());
+        s.push_str(&format!("| {} |\n", row.join(" | ")));
+    }
+}
+
 /// The text of `sweep.csv`: a column per varied key (named by its path), the results, any
 /// reference values (`reference_<quantity>`), resolution and derived stretches, the case name.
 pub fn csv_text(sweep: &Sweep, results: &[CaseResult]) -> String {
@@ -84,6 +123,11 @@ pub fn csv_text(sweep: &Sweep, results: &[CaseResult]) -> String {
     );
     head.extend(EXTRA_COLUMNS[..5].iter().map(|s| s.to_string()));
     head.extend(ENERGY_COLUMNS.iter().map(|s| s.to_string()));
+    // A compliant structure's motion, only in a sweep that has one.
+    let mounted = results.iter().any(|r| r.mount.is_some());
+    if mounted {
+        head.extend(MOUNT_COLUMNS.iter().map(|s| s.to_string()));
+    }
     head.push(EXTRA_COLUMNS[5].to_string());
     let mut out: String = head
         .iter()
@@ -114,6 +158,10 @@ pub fn csv_text(sweep: &Sweep, results: &[CaseResult]) -> String {
         row.push(num(r.critical_stretch_tension));
         row.push(num(r.critical_stretch_compression));
         row.extend(r.energy.iter().map(|v| num(*v)));
+        if mounted {
+            let m = r.mount.unwrap_or([f64::NAN; MOUNT_COLUMNS.len()]);
+            row.extend(m.iter().map(|v| num(*v)));
+        }
         row.push(csv_field(&c.name));
         out.push_str(&row.join(","));
         out.push('\n');
@@ -329,6 +377,7 @@ pub fn md_text(
         s.push_str(&format!("| {} |\n", row.join(" | ")));
     }
     energy_md(&mut s, sweep, results);
+    mount_md(&mut s, sweep, results);
     if !fits.is_empty() {
         s.push_str("\n## Linear fits\n\n");
         s.push_str("| fit | slope | intercept | R² | points | reference | reference slope | reference intercept |\n|---|---|---|---|---|---|---|---|\n");
