@@ -627,12 +627,20 @@ fn shipped_scenarios_are_valid() {
     assert_eq!(
         names,
         [
+            "compliant-cylinder.toml",
             "cone-level-ice.toml",
             "demo.toml",
             "icepd-5.1-level-ice.toml",
             "paper-4.2-ice-16m.toml",
             "paper-5.1-level-ice.toml"
         ]
+    );
+    // The compliant pile is the one its comment describes: 200 t at 2 Hz, 2% damping.
+    let text = std::fs::read_to_string(root.join("scenarios/compliant-cylinder.toml")).unwrap();
+    let m = Scenario::from_toml(&text).unwrap().structure.mount.unwrap();
+    assert_eq!(
+        (m.mass_kg, m.natural_frequency_hz, m.damping_ratio),
+        (2.0e5, 2.0, 0.02)
     );
     // The cone is the one its comment and `icepd croasdale --cone-diameter 4 --slope-deg 45
     // --friction 0.15` describe, in a sheet reaching 3 plate lengths to each side of it.
@@ -671,8 +679,8 @@ fn shipped_sweeps_are_valid() {
         }
     }
     assert_eq!(
-        n, 10,
-        "the paper's five studies, Case II read with both strengths held, Case III with one critical stretch, thickness and speed with the full model, the scatter ensemble"
+        n, 11,
+        "the paper's five studies, Case II read with both strengths held, Case III with one critical stretch, thickness and speed with the full model, the scatter ensemble, the compliant cylinder's drift speeds"
     );
     let load = |f: &str| icepd::sweep::Sweep::load(&root.join("sweeps").join(f)).unwrap();
     // The scatter ensemble: eight cases of one physics at the coarse pass, the track moved

@@ -373,7 +373,8 @@ fn older_checkpoints_resume_with_what_they_lacked_unknown() {
         run_until(&s, &dir, Some(120), false);
         let ckpt = dir.join(CHECKPOINT_FILE);
         let bytes = read(&ckpt);
-        assert_eq!(checkpoint::verify(&ckpt).unwrap().version, 7);
+        // Format 8 adds only a mount's state, which this rigid run has none of.
+        assert_eq!(checkpoint::verify(&ckpt).unwrap().version, 8);
         // The panel section starts with its count of sizes.
         assert_eq!(
             bytes[bytes.len() - 8 - panels..][..8],
