@@ -81,7 +81,7 @@ fn the_mean_offset_is_the_mean_load_over_the_stiffness_and_the_energy_balances()
     let (mass, f_n, zeta) = (1.25e4, 4.0, 0.05);
     let s = scenario(
         1.0,
-        1.0,
+        0.6,
         &format!("mass_kg = {mass}\nnatural_frequency_hz = {f_n}\ndamping_ratio = {zeta}"),
     );
     let dir = common::tempdir("compliant-mean");

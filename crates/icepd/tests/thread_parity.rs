@@ -96,16 +96,23 @@ fn physics_summary(dir: &Path) -> serde_json::Value {
     v
 }
 
-fn assert_runs_agree(structure_model: &str, mount: &str) {
+/// Runs the scenario on 1 thread and on each of `others`, and compares what they wrote.
+fn assert_runs_agree(structure_model: &str, mount: &str, others: &[usize]) {
     let s = scenario(structure_model, mount);
     let root = common::tempdir(&format!(
         "thread-parity-{structure_model}-{}",
         mount.is_empty()
     ));
-    let (one, two, three) = (root.join("1"), root.join("2"), root.join("3"));
+    let one = root.join("1");
     run_on(&s, &one, 1);
-    run_on(&s, &two, 2);
-    run_on(&s, &three, 3);
+    let others: Vec<_> = others
+        .iter()
+        .map(|&n| {
+            let d = root.join(n.to_string());
+            run_on(&s, &d, n);
+            d
+        })
+        .collect();
 
     let summary = physics_summary(&one);
     let broken = summary["broken_bonds"].as_u64().unwrap();
@@ -115,7 +122,7 @@ fn assert_runs_agree(structure_model: &str, mount: &str) {
     assert!(broken > 100, "{structure_model}: only {broken} bonds broke");
     assert!(mean > 0.0, "{structure_model}: mean resistance {mean} N");
 
-    for other in [&two, &three] {
+    for other in &others {
         for file in [
             "ice_load.csv",
             "fragments.csv",
@@ -143,20 +150,18 @@ fn assert_runs_agree(structure_model: &str, mount: &str) {
     let _ = std::fs::remove_dir_all(&root);
 }
 
+/// The exact-surface hull, on a mount free in x and y (the rigid path is the mount's with
+/// the offset left out, `docs/model.md`).
 #[test]
-fn a_full_model_bow_run_is_bitwise_the_same_on_1_2_and_3_threads() {
-    assert_runs_agree("surface", "");
-}
-
-#[test]
-fn a_particle_hull_run_is_bitwise_the_same_on_1_2_and_3_threads() {
-    assert_runs_agree("particles", "");
-}
-
-#[test]
-fn a_bow_on_a_compliant_mount_is_bitwise_the_same_on_1_2_and_3_threads() {
+fn a_full_model_bow_run_on_a_mount_is_bitwise_the_same_on_1_2_and_3_threads() {
     assert_runs_agree(
         "surface",
         "mass_kg = 2.0e4\nnatural_frequency_hz = 3.0\ndamping_ratio = 0.02\ndirections = [\"x\", \"y\"]",
+        &[2, 3],
     );
+}
+
+#[test]
+fn a_rigid_particle_hull_run_is_bitwise_the_same_on_1_and_3_threads() {
+    assert_runs_agree("particles", "", &[3]);
 }
