@@ -564,6 +564,15 @@ pub fn run(a: &RunArgs) -> Result<()> {
                 1e3 * p.wall_per_step_s,
                 1e3 * p.mean_wall_per_step_s
             );
+            if let Some((x, v)) = p.mount {
+                tracing::info!(
+                    "    mount: offset x {:+.3} mm  y {:+.3} mm  velocity x {:+.4} m/s  y {:+.4} m/s",
+                    1e3 * x.x,
+                    1e3 * x.y,
+                    v.x,
+                    v.y
+                );
+            }
             let t = &match last_timings.replace(p.timings) {
                 Some(earlier) => p.timings.since(&earlier),
                 None => p.timings,

@@ -306,6 +306,9 @@ pub struct RunProgress {
     pub structure_candidates: usize,
     /// Where the structure's work has gone so far.
     pub energy: EnergyBudget,
+    /// A compliant structure's offset from its carriage (m) and velocity relative to it
+    /// (m/s); None for a rigid one.
+    pub mount: Option<(DVec3, DVec3)>,
 }
 
 /// Name of the checkpoint file in a run directory.
@@ -910,6 +913,7 @@ pub fn run_with(
                     ice_contact_rebuilds: sim.ice_contact.rebuilds,
                     structure_candidates: sim.structure_contact.evaluated,
                     energy,
+                    mount: sim.mount.as_ref().map(|m| (m.offset, m.velocity)),
                 });
                 last_report = (Instant::now(), sim.step);
             }
