@@ -1893,6 +1893,12 @@ fn a_mount_is_described_by_check_refused_when_bad_and_recorded_by_run() {
         v["mount"]
     );
     assert!(d.join("o/plots/mount.png").is_file());
+    // `icepd plot` redraws it from the history.
+    std::fs::remove_file(d.join("o/plots/mount.png")).unwrap();
+    let (code, out, err) = icepd(&["plot", "o"], &d);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("mount.png"), "{out}");
+    assert!(d.join("o/plots/mount.png").is_file());
     // A rigid structure's files have neither.
     std::fs::write(d.join("r.toml"), coarse(0.05, "")).unwrap();
     let (code, _, err) = icepd(&["run", "r.toml", "--out", "r", "--threads", "1"], &d);

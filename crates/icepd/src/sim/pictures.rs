@@ -52,11 +52,19 @@ pub(super) fn plot_mount(dir: &Path, ts: &[f64], x: &[f64], y: &[f64]) -> Result
 }
 
 /// Redraws `DIR/plots/ice_load.png` from `DIR/ice_load.csv`, as `run` draws it at the end of a
-/// run (for results drawn by an earlier version, or a run stopped before its end), and
+/// run (for results drawn by an earlier version, or a run stopped before its end),
+/// `DIR/plots/mount.png` where the history has a mount's offsets, and
 /// `DIR/plots/panel_pressure.png` from `DIR/hull_panels.csv` where that file is there with rows
 /// of two panel sizes in contact. Returns the plots' paths.
 pub fn replot(dir: &Path) -> Result<Vec<PathBuf>, SimError> {
     let mut drawn = vec![replot_loads(dir)?];
+    // A compliant structure's history has its offsets on the mount too.
+    if let Some([ts, x, y]) =
+        output::read_columns(&dir.join("ice_load.csv"), ["t_s", "mount_x_m", "mount_y_m"])
+    {
+        plot_mount(dir, &ts, &x, &y)?;
+        drawn.push(dir.join("plots").join("mount.png"));
+    }
     let panels = dir.join("hull_panels.csv");
     let header = std::fs::read_to_string(&panels)
         .ok()
