@@ -1106,5 +1106,15 @@ structure.mount.natural_frequency_hz = [2.0, 8.0]
     }
     let md = std::fs::read_to_string(out.join("sweep.md")).unwrap();
     assert!(md.contains("## The structure on its mount"), "{md}");
-    assert!(md.contains("max |ẋ| / v"), "{md}");
+    // The bars of |ẋ| are escaped, so the table keeps its columns.
+    assert!(md.contains("max \\|ẋ\\| / v"), "{md}");
+    let section = &md[md.find("## The structure on its mount").unwrap()..];
+    let section = &section[..section[3..].find("\n## ").map_or(section.len(), |i| i + 3)];
+    let rows: Vec<&str> = section.lines().filter(|l| l.starts_with('|')).collect();
+    let columns = |l: &str| l.replace("\\|", "").matches('|').count();
+    assert!(rows.len() >= 4, "{section}");
+    assert!(
+        rows.iter().all(|l| columns(l) == columns(rows[0])),
+        "{section}"
+    );
 }

@@ -28,6 +28,14 @@ fn md_varied(c: &Case) -> Vec<String> {
         .collect()
 }
 
+/// A `sweep.md` table's header and separator lines: a column per varied key, then `labels`.
+fn md_header(s: &mut String, sweep: &Sweep, labels: &[&str]) {
+    let mut head: Vec<String> = sweep.varied.iter().map(|k| format!("`{k}`")).collect();
+    head.extend(labels.iter().map(|l| l.to_string()));
+    s.push_str(&format!("| {} |\n", head.join(" | ")));
+    s.push_str(&format!("|{}\n", "---|".repeat(head.len())));
+}
+
 /// The section of `sweep.md` on where each case's structure work went, if any case's summary
 /// has the budget.
 fn energy_md(s: &mut String, sweep: &Sweep, results: &[CaseResult]) {
@@ -36,9 +44,10 @@ fn energy_md(s: &mut String, sweep: &Sweep, results: &[CaseResult]) {
     }
     s.push_str("\n## Where the structure's work went\n\n");
     s.push_str("The work W of the structure on the ice over the run, and each term of the energy budget (`summary.json` `energy`, docs/model.md \"Energy budget\") as a share of W: the ice's kinetic energy (and the water's under the sheet, with added mass), its intact bonds, fracture (the energy the broken bonds took), gravity and buoyancy, the elastic energy the hull and ice–ice contacts hold, what water drag and damping took (and the added mass that pieces breaking off the sheet shed), what the hull (crushing, friction, the rebound limit) dissipated, the structure's work on the fixed edges' held particles (a boundary, once the structure reaches one), and the rest. — where a case's summary predates the term.\n\n");
-    let mut head: Vec<String> = sweep.varied.iter().map(|k| format!("`{k}`")).collect();
-    head.extend(
-        [
+    md_header(
+        s,
+        sweep,
+        &[
             "W (kJ)",
             "kinetic",
             "bonds",
@@ -50,11 +59,8 @@ fn energy_md(s: &mut String, sweep: &Sweep, results: &[CaseResult]) {
             "fixed edges",
             "rest",
             "case",
-        ]
-        .map(String::from),
+        ],
     );
-    s.push_str(&format!("| {} |\n", head.join(" | ")));
-    s.push_str(&format!("|{}\n", "---|".repeat(head.len())));
     for r in results {
         let Some(c) = case_of(sweep, r) else { continue };
         let mut row = md_varied(c);
@@ -78,23 +84,22 @@ fn mount_md(s: &mut String, sweep: &Sweep, results: &[CaseResult]) {
     }
     s.push_str("\n## The structure on its mount\n\n");
     s.push_str("Each case's offset from its carriage along x over the mean window (`summary.json` `mount`, docs/model.md \"Compliant structures\"): mean, standard deviation and largest, the largest velocity relative to the carriage and that over the carriage's speed (about 1–1.5 in frequency lock-in), the offset's dominant frequency and that over the natural frequency, and the longitudinal load's dominant frequency. — for a rigid case or a frequency not resolved.\n\n");
-    let mut head: Vec<String> = sweep.varied.iter().map(|k| format!("`{k}`")).collect();
-    head.extend(
-        [
+    // A cell's own bars are escaped, or Markdown reads them as column breaks.
+    md_header(
+        s,
+        sweep,
+        &[
             "mean x (mm)",
             "sd x (mm)",
-            "max |x| (mm)",
-            "max |ẋ| (m/s)",
-            "max |ẋ| / v",
+            "max \\|x\\| (mm)",
+            "max \\|ẋ\\| (m/s)",
+            "max \\|ẋ\\| / v",
             "f_x (Hz)",
             "f_x / f_n",
             "f_load (Hz)",
             "case",
-        ]
-        .map(String::from),
+        ],
     );
-    s.push_str(&format!("| {} |\n", head.join(" | ")));
-    s.push_str(&format!("|{}\n", "---|".repeat(head.len())));
     for r in results {
         let Some(c) = case_of(sweep, r) else { continue };
         let mut row = md_varied(c);
