@@ -150,6 +150,7 @@ fn mount_summary(sim: &Simulation, st: &LoopState, w: [f64; 2]) -> Option<MountS
     };
     let k = m.stiffness_n_per_m;
     let (kinetic_j, spring_j) = (m.kinetic_j(), m.spring_j());
+    let f_x = frequency(&st.mount_x);
     Some(MountSummary {
         mass_kg: c.mass_kg,
         natural_frequency_hz: c.natural_frequency_hz,
@@ -165,8 +166,8 @@ fn mount_summary(sim: &Simulation, st: &LoopState, w: [f64; 2]) -> Option<MountS
         mean_y_m: analysis::window_mean(&st.ts, &st.mount_y, w[0], w[1]),
         std_y_m: analysis::window_std(&st.ts, &st.mount_y, w[0], w[1]),
         max_abs_y_m: max_abs(&st.mount_y),
-        dominant_frequency_x_hz: frequency(&st.mount_x),
-        frequency_ratio: frequency(&st.mount_x).map(|f| f / c.natural_frequency_hz),
+        dominant_frequency_x_hz: f_x,
+        frequency_ratio: f_x.map(|f| f / c.natural_frequency_hz),
         load_frequency_hz: frequency(&st.fx),
         ice_work_j: m.ice_work_j,
         kinetic_j,
