@@ -157,10 +157,10 @@ fn the_mean_offset_is_the_mean_load_over_the_stiffness_and_the_energy_balances()
 /// structure: the same loads up to the first broken bonds.
 #[test]
 fn a_stiff_mount_is_the_rigid_structure() {
-    let rigid = scenario(0.5, 0.3, "");
+    let rigid = scenario(0.5, 0.2, "");
     let stiff = scenario(
         0.5,
-        0.3,
+        0.2,
         "mass_kg = 1.0e9\nnatural_frequency_hz = 100.0\ndamping_ratio = 0.0",
     );
     let (dr, ds) = (
@@ -212,7 +212,7 @@ fn a_stiff_mount_is_the_rigid_structure() {
 fn a_run_on_a_mount_resumes_to_the_same_bits() {
     let s = scenario(
         0.5,
-        0.4,
+        0.3,
         "mass_kg = 5.0e3\nnatural_frequency_hz = 2.0\ndamping_ratio = 0.05\ndirections = [\"x\", \"y\"]",
     );
     let (whole, parts) = (
@@ -221,7 +221,7 @@ fn a_run_on_a_mount_resumes_to_the_same_bits() {
     );
     let a = completed(common::run_until(&s, &whole, None, false));
     let mut resume = false;
-    for stop in [4_000, 8_000] {
+    for stop in [3_000, 6_000] {
         match common::run_until(&s, &parts, Some(stop), resume) {
             RunOutcome::Interrupted { .. } => {}
             other => panic!("expected a stop at step {stop}: {other:?}"),

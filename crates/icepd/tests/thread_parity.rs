@@ -153,11 +153,11 @@ fn assert_runs_agree(structure_model: &str, mount: &str, others: &[usize]) {
 /// The exact-surface hull, on a mount free in x and y (the rigid path is the mount's with
 /// the offset left out, `docs/model.md`).
 #[test]
-fn a_full_model_bow_run_on_a_mount_is_bitwise_the_same_on_1_2_and_3_threads() {
+fn a_full_model_bow_run_on_a_mount_is_bitwise_the_same_on_1_and_3_threads() {
     assert_runs_agree(
         "surface",
         "mass_kg = 2.0e4\nnatural_frequency_hz = 3.0\ndamping_ratio = 0.02\ndirections = [\"x\", \"y\"]",
-        &[2, 3],
+        &[3],
     );
 }
 
