@@ -310,3 +310,29 @@ fn ice_contact_energy_is_the_potential_of_the_ice_contact_force() {
         }
     }
 }
+
+/// The paper's hull of particles (`structure_model = "particles"`) with the 1 MPa cap: its
+/// force is no gradient, so its budget cannot close as the exact surface's does, but past the
+/// cap it stores nothing, and the crushing it then does is booked. Before it was, the rest was
+/// most of the work (55% of W on the thread-parity bow).
+#[test]
+fn the_particle_hull_books_its_crushing() {
+    let s = cylinder(
+        "[contact]\nstructure_model = \"particles\"\ncrushing_pressure_pa = 1.0e6\n",
+        "",
+    );
+    let (_, b) = run_budget(&s);
+    let work = b.structure_work_j;
+    let d = b.dissipated.unwrap();
+    let rest = b.remainder_j.unwrap();
+    eprintln!(
+        "particle hull, 1 MPa: {b:?}, rest {:.4} of the work",
+        rest / work
+    );
+    assert!(
+        d.hull_crushing_j > 0.5 * work && d.hull_crushing_j < work,
+        "crushing {} J of {work} J",
+        d.hull_crushing_j
+    );
+    assert!(rest.abs() < 0.1 * work, "rest {rest} J of {work} J");
+}

@@ -355,6 +355,7 @@ fn structure_ice_recorded(
                             f += nrm[k] * (c_sh * (1.0 - r / range) * vk);
                         }
                     });
+                    crushing = particle_crushing_power(f, i, vel, sliding, cap);
                 }
                 let (f, friction) = cap_and_friction(f, i, vel, sliding, cap, mu, rho);
                 power.tally(
@@ -692,6 +693,26 @@ fn crushing_power(knee: &WallKnee, d: f64, vn: f64) -> f64 {
     } else {
         0.0
     }
+}
+
+/// Power density of crushing against the particle hull: where the sum `f` of its particles'
+/// pushes exceeds the cap (`cap` > 0), the force the ice meets is the cap whatever the depth,
+/// so its work on a particle moving against it, cap·(−v·f̂), is not stored (as past the exact
+/// surface's knee, [`crushing_power`]); negative where the particle moves with it.
+#[inline]
+fn particle_crushing_power(
+    f: DVec3,
+    i: usize,
+    vel: &crate::bonds::Field3,
+    sliding: Sliding,
+    cap: f64,
+) -> f64 {
+    let m = f.length();
+    if !(cap > 0.0 && m > cap) {
+        return 0.0;
+    }
+    let v = DVec3::new(vel[0][i] as f64, vel[1][i] as f64, vel[2][i] as f64) - sliding.velocity;
+    -cap * v.dot(f / m)
 }
 
 /// Power density the rebound limit takes from a particle: the (capped) wall force `wall` has a
