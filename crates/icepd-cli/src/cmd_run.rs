@@ -238,6 +238,12 @@ pub fn check(a: &CheckArgs) -> Result<()> {
             2 * r.bonds,
             r.fixed_particles
         );
+        if let (Some(f), Some(c)) = (r.floes, &s.ice.floes) {
+            println!(
+                "floes: {} (mean size {} m, seed {}), {} bonds cut between them before the first step",
+                f.floes, c.mean_size_m, c.seed, f.bonds_cut
+            );
+        }
         println!(
             "structure: {} particles, starts at x = {:.3} m, speed {:.4} m/s, reaches the ice at t = {:.3} s",
             r.structure_particles, r.structure_start_x_m, r.speed_m_per_s, r.reaches_ice_at_s
@@ -512,6 +518,13 @@ pub fn run(a: &RunArgs) -> Result<()> {
             r.steps,
             r.memory_estimate_bytes as f64 / 1e6
         );
+        if let Some(f) = r.floes {
+            tracing::info!(
+                "broken ice: {} floes, {} bonds cut between them before the first step (the broken-bond counts include them)",
+                f.floes,
+                f.bonds_cut
+            );
+        }
         if let Some(reached) = fixed_edges_reached(&r.fixed_edge_clearance) {
             tracing::warn!(
                 "the structure comes within contact range of the held particles of the fixed edge {reached} of {} s: the load from then on includes ice pressed against a boundary that does not give way",

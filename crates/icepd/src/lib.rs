@@ -37,6 +37,7 @@ pub mod bonds;
 pub mod checkpoint;
 pub mod contact;
 pub mod empirical;
+pub mod floes;
 pub mod forces;
 pub mod integrator;
 pub mod lattice;

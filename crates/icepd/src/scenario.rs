@@ -177,6 +177,10 @@ pub struct IceConfig {
     /// Depth of the fixed boundary layers, in particles.
     #[serde(default = "default_boundary_layers")]
     pub boundary_layers: usize,
+    /// Broken ice: the sheet cut into floes before the first step (`floes`); none = level ice
+    /// (the paper).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub floes: Option<crate::floes::FloeConfig>,
 }
 
 /// Allowed strengths (Pa): ice is ~0.5–15 MPa; the range catches MPa typed as Pa.
@@ -796,6 +800,27 @@ impl Scenario {
                     (nx.min(ny) - 1) / 2
                 ),
             ));
+        }
+        if let Some(f) = &i.floes {
+            let dx = self.dx();
+            let (length, width) = (nx as f64 * dx, ny as f64 * dx);
+            let (lo, hi) = crate::floes::FloeConfig::size_range(length, width, dx);
+            if !(f.mean_size_m.is_finite() && f.mean_size_m >= lo && f.mean_size_m <= hi) {
+                return Err(bad(
+                    "ice.floes.mean_size_m",
+                    f.mean_size_m,
+                    format!(
+                        "must be in [{lo:.4}, {hi:.4}] m: at least two particles across (2 dx, dx = {dx} m) and at least two floes on the {length} × {width} m sheet"
+                    ),
+                ));
+            }
+            if f.seed < 0 {
+                return Err(bad(
+                    "ice.floes.seed",
+                    f.seed,
+                    format!("must be an integer in [0, {}]", crate::floes::MAX_SEED),
+                ));
+            }
         }
         let w = &self.water;
         pos("water.density", w.density)?;

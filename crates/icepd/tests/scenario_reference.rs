@@ -129,6 +129,9 @@ panel_sides_m = [1.0, 3.0]
 length_m = 6.0
 width_m = 6.0
 thickness_m = 0.4
+[ice.floes]
+mean_size_m = 2.0
+seed = 7
 [structure]
 speed_m_per_s = 0.5
 [structure.shape]

@@ -40,6 +40,8 @@ pub struct Simulation {
     /// The spring and damper a compliant structure rides on (`structure.mount`); None: the
     /// structure moves exactly as `structure` prescribes.
     pub mount: Option<Mount>,
+    /// The floes cut into the sheet before the first step (`ice.floes`); None: level ice.
+    pub floe_field: Option<crate::floes::FloeField>,
     pub structure_particles: StructureParticles,
     /// Per-particle distance bounds of the exact-surface contact (derived state).
     pub structure_contact: StructureContact,
@@ -239,6 +241,9 @@ pub struct Resolved {
     /// The water's added mass under the intact sheet per unit area (kg/m²), 0 without it,
     /// against the ice's own ρ_i h.
     pub added_mass_kg_per_m2: f64,
+    /// The floes cut into the sheet before the first step (`ice.floes`); absent for level ice.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub floes: Option<crate::floes::FloeField>,
 }
 
 /// The gap between the structure and one fixed edge zone (the `ice.boundary_layers` held
@@ -314,6 +319,13 @@ impl Simulation {
             s.ice.partial_volume,
             s.ice.surface_correction,
         );
+        // Broken ice: the floes cut before anything reads the bonds (the water's sheet, the
+        // drag's exposure). A resume restores the bonds from the checkpoint over these.
+        let floe_field = s
+            .ice
+            .floes
+            .as_ref()
+            .map(|f| crate::floes::cut_floes(&mut ice, f));
         let n = lattice.len();
         let mut bc = BoundaryGroups::free(n);
         let b = s.ice.boundary_layers;
@@ -463,6 +475,7 @@ impl Simulation {
             bc,
             structure,
             mount: s.structure.mount.as_ref().map(Mount::new),
+            floe_field,
             structure_particles,
             xref,
             pos,
@@ -592,6 +605,7 @@ impl Simulation {
             added_mass_kg_per_m2: self
                 .added_mass
                 .map_or(0.0, |a| self.scenario.water.density * a.length),
+            floes: self.floe_field,
         }
     }
 

@@ -85,6 +85,10 @@ pub struct RunSummary {
     /// A compliant structure's motion on its mount (`structure.mount`); absent for a rigid one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub mount: Option<MountSummary>,
+    /// The floes cut into the sheet before the first step (`ice.floes`): their number and the
+    /// bonds cut between them, which the broken-bond counts include; absent for level ice.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub floes: Option<crate::floes::FloeField>,
 }
 
 /// How a compliant structure moved on its mount (`summary.json` `mount`). Offsets are from
@@ -1037,6 +1041,7 @@ fn finish_summary(
         panel_pressure_area: pressure_area_fit(&panel_maxima),
         max_panel_pressures: panel_maxima,
         mount: mount_summary(sim, st, [w0, w1]),
+        floes: sim.floe_field,
     }
 }
 
