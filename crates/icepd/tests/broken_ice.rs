@@ -123,22 +123,13 @@ fn a_run_in_broken_ice_resumes_to_the_same_bits() {
         common::tempdir("floes-whole"),
         common::tempdir("floes-parts"),
     );
-    let a = completed(common::run_until(&s, &whole, None, false));
-    let mut resume = false;
-    for stop in [3_000, 6_000] {
-        match common::run_until(&s, &parts, Some(stop), resume) {
-            RunOutcome::Interrupted { .. } => {}
-            other => panic!("expected a stop at step {stop}: {other:?}"),
-        }
-        resume = true;
-    }
-    let b = completed(common::run_until(&s, &parts, None, true));
-    for file in ["ice_load.csv", "fragments.csv", "energy.csv"] {
-        assert!(
-            std::fs::read(whole.join(file)).unwrap() == std::fs::read(parts.join(file)).unwrap(),
-            "{file} differs after the resumes"
-        );
-    }
+    let (a, b) = common::assert_resumes_to_the_same_bits(
+        &s,
+        &whole,
+        &parts,
+        &[3_000, 6_000],
+        &["ice_load.csv", "fragments.csv", "energy.csv"],
+    );
     assert_eq!(a.broken_bonds, b.broken_bonds);
     assert_eq!(a.floes, b.floes);
 }

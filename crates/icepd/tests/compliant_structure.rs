@@ -219,22 +219,13 @@ fn a_run_on_a_mount_resumes_to_the_same_bits() {
         common::tempdir("compliant-whole"),
         common::tempdir("compliant-parts"),
     );
-    let a = completed(common::run_until(&s, &whole, None, false));
-    let mut resume = false;
-    for stop in [3_000, 6_000] {
-        match common::run_until(&s, &parts, Some(stop), resume) {
-            RunOutcome::Interrupted { .. } => {}
-            other => panic!("expected a stop at step {stop}: {other:?}"),
-        }
-        resume = true;
-    }
-    let b = completed(common::run_until(&s, &parts, None, true));
-    for file in ["ice_load.csv", "energy.csv", "hull_panels.csv"] {
-        assert!(
-            std::fs::read(whole.join(file)).unwrap() == std::fs::read(parts.join(file)).unwrap(),
-            "{file} differs after the resumes"
-        );
-    }
+    let (a, b) = common::assert_resumes_to_the_same_bits(
+        &s,
+        &whole,
+        &parts,
+        &[3_000, 6_000],
+        &["ice_load.csv", "energy.csv", "hull_panels.csv"],
+    );
     let (ma, mb) = (a.mount.unwrap(), b.mount.unwrap());
     assert_eq!(ma.mean_x_m.to_bits(), mb.mean_x_m.to_bits());
     assert_eq!(ma.ice_work_j.to_bits(), mb.ice_work_j.to_bits());

@@ -37,6 +37,38 @@ pub fn run_until(s: &Scenario, dir: &Path, stop_at: Option<u64>, resume: bool) -
     .unwrap()
 }
 
+/// Runs `s` whole into `whole`, and into `parts` stopped at each of `stops` and resumed, then
+/// checks that `files` are byte for byte the same; returns the two runs' summaries.
+pub fn assert_resumes_to_the_same_bits(
+    s: &Scenario,
+    whole: &Path,
+    parts: &Path,
+    stops: &[u64],
+    files: &[&str],
+) -> (Box<sim::RunSummary>, Box<sim::RunSummary>) {
+    let done = |o: RunOutcome| match o {
+        RunOutcome::Completed(s) => s,
+        other => panic!("expected a completed run: {other:?}"),
+    };
+    let a = done(run_until(s, whole, None, false));
+    let mut resume = false;
+    for &stop in stops {
+        match run_until(s, parts, Some(stop), resume) {
+            RunOutcome::Interrupted { .. } => {}
+            other => panic!("expected a stop at step {stop}: {other:?}"),
+        }
+        resume = true;
+    }
+    let b = done(run_until(s, parts, None, true));
+    for file in files {
+        assert!(
+            std::fs::read(whole.join(file)).unwrap() == std::fs::read(parts.join(file)).unwrap(),
+            "{file} differs after the resumes"
+        );
+    }
+    (a, b)
+}
+
 /// The coarse test sheet, as a scenario's `[ice]` table: 6 m × 6 m × 0.6 m in 3 layers
 /// (dx = 0.2 m).
 pub const COARSE_SHEET: &str = "[ice]
