@@ -679,10 +679,20 @@ fn shipped_sweeps_are_valid() {
         }
     }
     assert_eq!(
-        n, 11,
-        "the paper's five studies, Case II read with both strengths held, Case III with one critical stretch, thickness and speed with the full model, the scatter ensemble, the compliant cylinder's drift speeds"
+        n, 12,
+        "the paper's five studies, Case II read with both strengths held, Case III with one critical stretch, thickness and speed with the full model, the scatter ensemble, the compliant cylinder's drift speeds, broken ice"
     );
     let load = |f: &str| icepd::sweep::Sweep::load(&root.join("sweeps").join(f)).unwrap();
+    // Broken ice: the level sheet first, then floes from large to small, each a field on the
+    // 5.1 sheet at the coarse pass.
+    let broken = load("icepd-broken-ice.toml");
+    let sizes: Vec<Option<f64>> = broken
+        .cases
+        .iter()
+        .map(|c| c.scenario.ice.floes.as_ref().map(|f| f.mean_size_m))
+        .collect();
+    assert_eq!(sizes, [None, Some(8.0), Some(4.0), Some(2.0)]);
+    assert!(broken.cases.iter().all(|c| c.scenario.ice.layers == 2));
     // The scatter ensemble: eight cases of one physics at the coarse pass, the track moved
     // across half a lattice spacing (0.125 m), the first the paper's 5.1 case itself.
     let scatter = load("icepd-scatter-track-offset.toml");
