@@ -1918,3 +1918,52 @@ fn a_mount_is_described_by_check_refused_when_bad_and_recorded_by_run() {
     assert!(v.get("mount").is_none());
     assert!(!d.join("r/plots/mount.png").exists());
 }
+
+/// Broken ice: `check` says how many floes and cut bonds, bad values are refused with the key,
+/// the value and the range and nothing is written, and a run records the field.
+#[test]
+fn a_floe_field_is_described_by_check_refused_when_bad_and_recorded_by_run() {
+    let d = scratch("floes");
+    std::fs::write(
+        d.join("s.toml"),
+        coarse(0.05, "[ice.floes]\nmean_size_m = 1.5\nseed = 2\n"),
+    )
+    .unwrap();
+    let (code, out, err) = icepd(&["check", "s.toml"], &d);
+    assert_eq!(code, 0, "{err}");
+    let line = out
+        .lines()
+        .find(|l| l.starts_with("floes: "))
+        .unwrap_or_else(|| panic!("no floes line: {out}"));
+    assert!(line.contains("(mean size 1.5 m, seed 2)"), "{line}");
+    for (set, needle) in [
+        (
+            "ice.floes.mean_size_m=0.1",
+            "ice.floes.mean_size_m = 0.1: must be in [0.4000, 4.2426] m",
+        ),
+        (
+            "ice.floes.seed=-1",
+            "ice.floes.seed = -1: must be an integer in [0, ",
+        ),
+        ("ice.floes.size=2", "unknown field `size`"),
+    ] {
+        let (code, _, err) = icepd(&["run", "s.toml", "--out", "bad", "--set", set], &d);
+        assert_eq!(code, 2, "{set}: {err}");
+        assert!(err.contains(needle), "{set}: {err}");
+        assert!(!d.join("bad").exists(), "{set}: nothing is written");
+    }
+    let (code, _, err) = icepd(&["run", "s.toml", "--out", "o", "--threads", "1"], &d);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("o/summary.json")).unwrap()).unwrap();
+    let (floes, cut) = (
+        v["floes"]["floes"].as_u64().unwrap(),
+        v["floes"]["bonds_cut"].as_u64().unwrap(),
+    );
+    assert!(line.contains(&format!("floes: {floes} ")), "{line}");
+    assert!(line.contains(&format!("{cut} bonds cut")), "{line}");
+    assert!(v["broken_bonds"].as_u64().unwrap() >= cut);
+    let frag = std::fs::read_to_string(d.join("o/fragments.csv")).unwrap();
+    let first: Vec<&str> = frag.lines().nth(1).unwrap().split(',').collect();
+    assert_eq!(first[1].parse::<u64>().unwrap(), floes, "{frag}");
+}
