@@ -259,13 +259,34 @@ fn wall_potential_is_the_integral_of_the_wall_force_up_to_the_knee() {
 /// −∇ of `contact::ice_contact_energy` is the ice–ice contact force `IceContact::apply` gives
 /// (force density × V), on a sheet the cylinder has broken: at the particles with the largest
 /// contact forces, by central differences in each direction.
+///
+/// Which pairs are in contact when the run ends is chaotic (session 36, on the AVX-512 kernel:
+/// none, where the portable kernel had left some), so six broken pairs spread over the
+/// broken-bond list are also set at 0.7 of the contact range.
 #[test]
 fn ice_contact_energy_is_the_potential_of_the_ice_contact_force() {
-    use icepd::contact::{ice_contact_energy, IceContact};
+    use icepd::contact::{ice_contact_energy, ice_ice_range, IceContact};
     let s = cylinder("[contact]\nexit_speed_m_s = 1000.0\n", "");
     let (mut sim, b) = run_budget(&s);
-    assert!(b.ice_contact_j > 0.0, "{b:?}");
     let params = s.contact.clone();
+    let range = ice_ice_range(&params, sim.ice.lattice.dx, sim.ice.pmb.s0_compression);
+    let pairs = sim.ice.broken_pairs.clone();
+    assert!(pairs.len() >= 60, "{} broken bonds", pairs.len());
+    for &(i, j) in pairs.iter().step_by(pairs.len() / 6).take(6) {
+        let (i, j) = (i as usize, j as usize);
+        let d: Vec<f64> = (0..3)
+            .map(|k| sim.pos[k][i] as f64 - sim.pos[k][j] as f64)
+            .collect();
+        let r = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        for k in 0..3 {
+            sim.pos[k][i] = (sim.pos[k][j] as f64 + d[k] / r * 0.7 * range) as Real;
+        }
+    }
+    let u = ice_contact_energy(&sim.ice, &sim.pos, &params);
+    assert!(
+        u > 0.0,
+        "U = {u} J after placing pairs in contact (at the run's end {b:?})"
+    );
     // The list-based contact alone (the AVX-512 kernel would take the nearest neighbours).
     sim.ice.set_kernel_contact(None);
     let n = sim.ice.len();
@@ -283,7 +304,7 @@ fn ice_contact_energy_is_the_potential_of_the_ice_contact_force() {
         .filter(|(f, _)| *f > 0.0)
         .collect();
     eprintln!(
-        "{} particles in contact, U = {} J",
+        "{} particles in contact, U = {u} J ({} J at the run's end)",
         touched.len(),
         b.ice_contact_j
     );
