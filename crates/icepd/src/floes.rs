@@ -81,11 +81,61 @@ pub fn seeds(lattice: &Lattice, count: usize, seed: i64) -> Vec<[f64; 2]> {
 }
 
 /// The floe of each column (ix + nx·iy) of `lattice`: the nearest of `seeds` in plan (ties to the
-/// lower index).
+/// lower index). The seeds are bucketed on a grid of about one seed per cell and searched ring
+/// by ring, so a field of many small floes costs what one of few does; the answer is that of
+/// comparing every seed (`column_floes_brute`, a test checks the two agree).
 pub fn column_floes(lattice: &Lattice, seeds: &[[f64; 2]]) -> Vec<u32> {
     let (nx, ny) = (lattice.nx, lattice.ny);
+    let ext = lattice.extent();
+    let lo = [lattice.origin[0], lattice.origin[1]];
+    let cell = (ext[0] * ext[1] / seeds.len().max(1) as f64).sqrt();
+    let dims = [
+        ((ext[0] / cell).ceil() as usize).max(1),
+        ((ext[1] / cell).ceil() as usize).max(1),
+    ];
+    let cell_of =
+        |x: f64, k: usize| (((x - lo[k]) / cell).floor().max(0.0) as usize).min(dims[k] - 1);
+    let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); dims[0] * dims[1]];
+    for (k, q) in seeds.iter().enumerate() {
+        buckets[cell_of(q[0], 0) + dims[0] * cell_of(q[1], 1)].push(k as u32);
+    }
     (0..nx * ny)
         .into_par_iter()
+        .map(|c| {
+            let p = lattice.position(lattice.index(c % nx, c / nx, 0));
+            let (cx, cy) = (cell_of(p[0], 0) as i64, cell_of(p[1], 1) as i64);
+            let mut best = (f64::INFINITY, u32::MAX);
+            for r in 0..=dims[0].max(dims[1]) as i64 {
+                for gy in (cy - r).max(0)..=(cy + r).min(dims[1] as i64 - 1) {
+                    for gx in (cx - r).max(0)..=(cx + r).min(dims[0] as i64 - 1) {
+                        // The ring r: the cells at Chebyshev distance r from the point's.
+                        if (gx - cx).abs() != r && (gy - cy).abs() != r {
+                            continue;
+                        }
+                        for &k in &buckets[gx as usize + dims[0] * gy as usize] {
+                            let q = seeds[k as usize];
+                            let d2 = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2);
+                            if (d2, k) < best {
+                                best = (d2, k);
+                            }
+                        }
+                    }
+                }
+                // Every seed beyond ring r is at least r cells away.
+                let reach = r as f64 * cell;
+                if best.0 < reach * reach {
+                    break;
+                }
+            }
+            best.1
+        })
+        .collect()
+}
+
+/// [`column_floes`] by comparing every seed with every column.
+pub fn column_floes_brute(lattice: &Lattice, seeds: &[[f64; 2]]) -> Vec<u32> {
+    let (nx, ny) = (lattice.nx, lattice.ny);
+    (0..nx * ny)
         .map(|c| {
             let p = lattice.position(lattice.index(c % nx, c / nx, 0));
             let mut best = (f64::INFINITY, 0u32);
@@ -206,6 +256,30 @@ mod tests {
         let mut other = sheet();
         let o = cut_floes(&mut other, &FloeConfig { seed: 4, ..config });
         assert_ne!(o.bonds_cut, field.bonds_cut);
+    }
+
+    #[test]
+    fn the_bucketed_search_finds_the_nearest_seed() {
+        for (n, count, seed) in [
+            ([37, 23, 1], 1, 5),
+            ([37, 23, 1], 2, 5),
+            ([60, 40, 1], 150, 9),
+            ([50, 50, 1], 600, 2),
+        ] {
+            let l = Lattice::new(n, 0.2, [0.0, -2.3, 0.0]);
+            let s = seeds(&l, count, seed);
+            assert_eq!(
+                column_floes(&l, &s),
+                column_floes_brute(&l, &s),
+                "{count} seeds"
+            );
+        }
+        // Ties go to the lower index, as in the brute force: two seeds on one point.
+        let l = Lattice::new([10, 10, 1], 1.0, [0.0, 0.0, 0.0]);
+        let s = [[5.0, 5.0], [2.0, 2.0], [5.0, 5.0]];
+        let f = column_floes(&l, &s);
+        assert_eq!(f, column_floes_brute(&l, &s));
+        assert!(!f.contains(&2));
     }
 
     #[test]
