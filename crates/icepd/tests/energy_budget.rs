@@ -278,8 +278,8 @@ fn ice_contact_energy_is_the_potential_of_the_ice_contact_force() {
             .map(|k| sim.pos[k][i] as f64 - sim.pos[k][j] as f64)
             .collect();
         let r = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-        for k in 0..3 {
-            sim.pos[k][i] = (sim.pos[k][j] as f64 + d[k] / r * 0.7 * range) as Real;
+        for (k, dk) in d.iter().enumerate() {
+            sim.pos[k][i] = (sim.pos[k][j] as f64 + dk / r * 0.7 * range) as Real;
         }
     }
     let u = ice_contact_energy(&sim.ice, &sim.pos, &params);
