@@ -83,7 +83,7 @@ pub fn seeds(lattice: &Lattice, count: usize, seed: i64) -> Vec<[f64; 2]> {
 /// The floe of each column (ix + nx·iy) of `lattice`: the nearest of `seeds` in plan (ties to the
 /// lower index). The seeds are bucketed on a grid of about one seed per cell and searched ring
 /// by ring, so a field of many small floes costs what one of few does; the answer is that of
-/// comparing every seed (`column_floes_brute`, a test checks the two agree).
+/// comparing every seed (a test checks the two agree).
 pub fn column_floes(lattice: &Lattice, seeds: &[[f64; 2]]) -> Vec<u32> {
     let (nx, ny) = (lattice.nx, lattice.ny);
     let ext = lattice.extent();
@@ -125,24 +125,6 @@ pub fn column_floes(lattice: &Lattice, seeds: &[[f64; 2]]) -> Vec<u32> {
                 let reach = r as f64 * cell;
                 if best.0 < reach * reach {
                     break;
-                }
-            }
-            best.1
-        })
-        .collect()
-}
-
-/// [`column_floes`] by comparing every seed with every column.
-pub fn column_floes_brute(lattice: &Lattice, seeds: &[[f64; 2]]) -> Vec<u32> {
-    let (nx, ny) = (lattice.nx, lattice.ny);
-    (0..nx * ny)
-        .map(|c| {
-            let p = lattice.position(lattice.index(c % nx, c / nx, 0));
-            let mut best = (f64::INFINITY, 0u32);
-            for (k, q) in seeds.iter().enumerate() {
-                let d2 = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2);
-                if d2 < best.0 {
-                    best = (d2, k as u32);
                 }
             }
             best.1
@@ -192,6 +174,24 @@ pub fn cut_floes(body: &mut PdBody, config: &FloeConfig) -> FloeField {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// [`column_floes`] by comparing every seed with every column.
+    fn column_floes_brute(lattice: &Lattice, seeds: &[[f64; 2]]) -> Vec<u32> {
+        let (nx, ny) = (lattice.nx, lattice.ny);
+        (0..nx * ny)
+            .map(|c| {
+                let p = lattice.position(lattice.index(c % nx, c / nx, 0));
+                let mut best = (f64::INFINITY, 0u32);
+                for (k, q) in seeds.iter().enumerate() {
+                    let d2 = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2);
+                    if d2 < best.0 {
+                        best = (d2, k as u32);
+                    }
+                }
+                best.1
+            })
+            .collect()
+    }
 
     #[test]
     fn splitmix64_gives_the_published_sequence() {
