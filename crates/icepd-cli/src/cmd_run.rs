@@ -629,6 +629,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
                         ("rebound limit", d.hull_rebound_j),
                         ("fixed edges", d.fixed_edges_j),
                         ("added mass shed", d.added_mass_shed_j),
+                        ("ice-ice friction", d.ice_friction_j),
                     ]
                     .iter()
                     .filter(|(_, x)| *x != 0.0)

@@ -33,8 +33,9 @@ pub const MAGIC: [u8; 8] = *b"ICEPDCKP";
 /// added mass shed (one f64); version 6 the hull panels' maxima since the last load row (a
 /// count, then side, pressure, force and area per panel size); version 7 the most downward
 /// vertical load so far (one f64); version 8 a compliant structure's mount state (18 f64) and
-/// its offsets and x velocity at the load rows (three f64 series), written only for a scenario with a mount.
-pub const VERSION: u32 = 8;
+/// its offsets and x velocity at the load rows (three f64 series), written only for a scenario with a mount;
+/// version 9 the energy the ice–ice friction dissipated (one f64, at the end).
+pub const VERSION: u32 = 9;
 /// The oldest version this build still reads (a version-1 checkpoint resumes with the broken
 /// bonds' energy unknown, versions 1 to 3 with the dissipated energy unknown, versions 1 to 6
 /// with the most downward vertical load unknown).

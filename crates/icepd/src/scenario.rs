@@ -979,6 +979,20 @@ impl Scenario {
         if !(c.friction >= 0.0 && c.friction <= 1.0) {
             return Err(bad("contact.friction", c.friction, "μ must be in [0, 1]"));
         }
+        if !(c.ice_friction >= 0.0 && c.ice_friction <= 1.0) {
+            return Err(bad(
+                "contact.ice_friction",
+                c.ice_friction,
+                "μ must be in [0, 1]",
+            ));
+        }
+        if c.ice_friction > 0.0 && !c.ice_ice {
+            return Err(bad(
+                "contact.ice_friction",
+                c.ice_friction,
+                "needs contact.ice_ice = true (friction acts between ice particles in contact)",
+            ));
+        }
         if !(c.crushing_pressure_pa >= 0.0 && c.crushing_pressure_pa <= 1e9) {
             return Err(bad(
                 "contact.crushing_pressure_pa",

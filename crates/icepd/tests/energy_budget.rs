@@ -3,40 +3,10 @@
 //! force is conservative.
 
 mod common;
-use common::run_budget;
+use common::{budget_cylinder as cylinder, run_budget};
 use icepd::bonds::{PdBody, Real, SurfaceCorrection};
 use icepd::lattice::{Lattice, PartialVolume};
 use icepd::material::Pmb;
-use icepd::scenario::Scenario;
-
-/// A vertical cylinder (R = 0.8 m) pushed at 2 m/s through a 5 × 5 × 0.6 m sheet for 0.5 s,
-/// with the TOML tables `tables` and the extra `[run]` keys `run`.
-fn cylinder(tables: &str, run: &str) -> Scenario {
-    Scenario::from_toml(&format!(
-        r#"
-title = "energy budget"
-[ice]
-length_m = 5.0
-width_m = 5.0
-thickness_m = 0.6
-layers = 3
-[structure]
-speed_m_per_s = 2.0
-start_gap_m = 0.0
-[structure.shape]
-kind = "vertical_cylinder"
-radius_m = 0.8
-height_m = 4.0
-{tables}
-[run]
-duration_s = 0.5
-snapshot_interval_s = 0.0
-vtk = false
-images = false
-{run}"#
-    ))
-    .unwrap()
-}
 
 /// A uniaxial stretch ε = 1.5 s0 along x breaks the bonds whose direction has n_x² > 1/1.5
 /// (their stretch ≈ ε n_x²) and keeps the others: the energy before is that of the bonds kept
@@ -293,7 +263,7 @@ fn ice_contact_energy_is_the_potential_of_the_ice_contact_force() {
     for k in 0..3 {
         sim.ice.force[k].iter_mut().for_each(|f| *f = 0.0);
     }
-    IceContact::new(n).apply(&mut sim.ice, &sim.pos, &params, None);
+    IceContact::new(n).apply(&mut sim.ice, &sim.pos, &params, None, sim.dt);
     let v = sim.ice.lattice.volume();
     let force = |i: usize| [0, 1, 2].map(|k| sim.ice.force[k][i] as f64 * v);
     let mut touched: Vec<(f64, usize)> = (0..n)

@@ -123,7 +123,7 @@ fn verlet_list_contact_matches_brute_force_over_all_pairs() {
         motion.advance(&last, &pos);
         last = pos.clone();
         body.force.fill(0.0);
-        contact.apply(&mut body, &pos, &params, Some(&motion));
+        contact.apply(&mut body, &pos, &params, Some(&motion), 1e-4);
         quiet += contact.quiet_blocks;
         let (fref, pairs) = brute_force(&body, &pos, &params);
         assert_eq!(contact.pairs, pairs, "step {step}: pairs in contact");
@@ -251,7 +251,7 @@ fn contact_forces_are_bitwise_independent_of_the_thread_count() {
                 motion.advance(&last, &pos);
                 last = pos.clone();
                 body.force.fill(0.0);
-                contact.apply(&mut body, &pos, &params, Some(&motion));
+                contact.apply(&mut body, &pos, &params, Some(&motion), 1e-4);
                 fast_steps += (contact.fast > 0) as usize;
                 for k in 0..3 {
                     bits.extend(body.force[k].iter().map(|f| f.to_bits()));
@@ -322,7 +322,7 @@ fn kernel_contact_of_broken_neighbours_matches_the_contact_list() {
         let pos = positions(&l, &body);
         let mut contact = IceContact::new(l.len());
         body.compute_bond_forces();
-        contact.apply(&mut body, &pos, &params, None);
+        contact.apply(&mut body, &pos, &params, None, 1e-4);
         (body, contact.pairs)
     };
     let (list, list_pairs) = build(false);

@@ -42,7 +42,7 @@ fn pair_force(strain: f64, params: &ContactParams, in_kernel: bool) -> (f64, boo
     // second is the state the integrator sees from then on.
     for _ in 0..2 {
         body.compute_bond_forces();
-        contact.apply(&mut body, &pos, params, None);
+        contact.apply(&mut body, &pos, params, None, 1e-4);
     }
     let intact = body.bond_between(0, 1) == Some(true);
     (body.force[0][0] as f64, intact)

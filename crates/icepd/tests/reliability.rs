@@ -145,6 +145,35 @@ fn interrupted_and_resumed_run_writes_identical_output() {
     }
 }
 
+/// With ice–ice friction (checkpoint format 9 carries its tally) an interrupted run resumes
+/// to the same bits as an uninterrupted one, its friction energy included.
+#[test]
+fn a_run_with_ice_friction_resumes_to_the_same_bits() {
+    let s = scenario("[contact]\nice_friction = 0.3");
+    let whole = tempdir("friction-whole");
+    let RunOutcome::Completed(full) = run_until(&s, &whole, None, false) else {
+        panic!("completes");
+    };
+    let friction = full.energy.dissipated.map(|d| d.ice_friction_j);
+    assert!(friction.is_some_and(|f| f > 0.0), "{:?}", full.energy);
+    let parts = tempdir("friction-parts");
+    run_until(&s, &parts, Some(120), false);
+    let RunOutcome::Completed(resumed) = run_until(&s, &parts, None, true) else {
+        panic!("the resumed run completes");
+    };
+    for f in ["ice_load.csv", "energy.csv", "fragments.csv"] {
+        assert!(read(&whole.join(f)) == read(&parts.join(f)), "{f} differs");
+    }
+    assert_eq!(
+        resumed
+            .energy
+            .dissipated
+            .map(|d| d.ice_friction_j.to_bits()),
+        friction.map(f64::to_bits)
+    );
+    assert_eq!(summary_physics(&whole), summary_physics(&parts));
+}
+
 /// A checkpoint is resumed by a scenario that names the tensile strength (σt = E·s0t) in place
 /// of the critical stretch it resolves to: the same run (`Scenario::same_run_as`), with the same
 /// output as the uninterrupted one; a strength resolving to another stretch is refused.
@@ -351,7 +380,9 @@ fn older_checkpoints_resume_with_what_they_lacked_unknown() {
         "{:?}",
         full.energy
     );
-    // Format 7 appends the most downward vertical load (one f64) to format 6, which appends
+    // Format 9 appends the ice–ice friction's tally (one f64) to format 8, which adds only a
+    // mount's state (none here) to format 7, which appends the most downward vertical load
+    // (one f64) to format 6, which appends
     // the hull panels' maxima (a count, then 4 f64 per panel size) to format 5, which appends the added mass shed to format 4, which appends the fixed edges'
     // tally to format 3, which appends the five dissipation tallies to format 2, which appends
     // the fracture tally to format 1: each older payload is the current one without its tail.
@@ -367,17 +398,20 @@ fn older_checkpoints_resume_with_what_they_lacked_unknown() {
         (4, 8),
         (5, 0),
         (6, 0),
+        (8, 0),
     ] {
-        let tail = tail + if version < 6 { panels } else { 0 } + 8;
+        // Format 9 appends the ice–ice friction's tally (one f64) to all before it.
+        let tail =
+            tail + if version < 6 { panels } else { 0 } + if version < 7 { 8 } else { 0 } + 8;
         let dir = tempdir(&format!("v{version}-parts"));
         run_until(&s, &dir, Some(120), false);
         let ckpt = dir.join(CHECKPOINT_FILE);
         let bytes = read(&ckpt);
         // Format 8 adds only a mount's state, which this rigid run has none of.
-        assert_eq!(checkpoint::verify(&ckpt).unwrap().version, 8);
+        assert_eq!(checkpoint::verify(&ckpt).unwrap().version, 9);
         // The panel section starts with its count of sizes.
         assert_eq!(
-            bytes[bytes.len() - 8 - panels..][..8],
+            bytes[bytes.len() - 16 - panels..][..8],
             (sides as u64).to_le_bytes()
         );
         let head = 8 + 4 + 4 + 8 + 8 + 4;
@@ -418,14 +452,18 @@ fn older_checkpoints_resume_with_what_they_lacked_unknown() {
             assert_eq!(resumed.energy.dissipated, None);
             assert_eq!(resumed.energy.remainder_j, None);
         }
-        // No older format carried the most downward vertical load: unknown, not the resumed
-        // span's.
+        // No format before 7 carried the most downward vertical load: unknown, not the
+        // resumed span's.
         assert!(full.min_vertical_n <= 0.0, "{}", full.min_vertical_n);
-        assert!(
-            resumed.min_vertical_n.is_nan(),
-            "{}",
-            resumed.min_vertical_n
-        );
+        if version < 7 {
+            assert!(
+                resumed.min_vertical_n.is_nan(),
+                "{}",
+                resumed.min_vertical_n
+            );
+        } else {
+            assert_eq!(resumed.min_vertical_n, full.min_vertical_n);
+        }
         assert_eq!(resumed.max_vertical_n, full.max_vertical_n);
         assert_eq!(resumed.energy.kinetic_j, full.energy.kinetic_j);
         assert_eq!(

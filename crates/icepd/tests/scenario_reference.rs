@@ -114,6 +114,7 @@ stem_angle_deg = 30.0
 waterline_angle_deg = 20.0
 [contact]
 exit_speed_m_s = 2.0
+ice_friction = 0.3
 [ship]
 bow_length_m = 4.0
 parallel_length_m = 20.0

@@ -663,6 +663,7 @@ fn tables_and_fits_hold_the_case_results() {
             "water_dissipation_share",
             "hull_dissipation_share",
             "fixed_edges_share",
+            "ice_friction_share",
             "rest_share",
             "case",
         ]

@@ -9,6 +9,9 @@ use rayon::prelude::*;
 
 mod state;
 
+/// A pair (i, j), its force density on i and its friction's power density (W/m³).
+type PairForce = (u32, u32, ([Real; 3], Real));
+
 /// Sort key of the pair (i, j): i in the high half.
 #[inline]
 fn pair_key(i: u32, j: u32) -> u64 {
@@ -81,8 +84,34 @@ pub struct IceContact {
     /// bond kernel does not evaluate, in that order.
     fresh: Vec<(u32, u32)>,
     fresh_scanned: usize,
-    /// Scratch: each active particle's summed list force and pairs in contact.
-    gathered: Vec<([Real; 3], u32)>,
+    /// Scratch: each active particle's summed list force, pairs in contact and the power
+    /// its friction dissipated in the pairs it is the lower index of (W/m³).
+    gathered: Vec<([Real; 3], u32, f64)>,
+    /// Power the ice–ice friction (`contact.ice_friction`) dissipated at the last evaluation
+    /// (W): Σ over the sliding pairs of |f_t| |v_t| V.
+    pub friction_w: f64,
+}
+
+/// Coulomb friction between two ice particles in contact (`contact.ice_friction`), from i's
+/// side: `d` = p_i − p_j, `s` the normal force factor (the normal force density on i is s·d),
+/// `dv` = v_i − v_j. The tangential force density on i opposes the sliding v_t, with magnitude
+/// min(μ|f_n|, η|v_t|): Coulomb's μ|f_n| while sliding, viscous below the slip speed μ|f_n|/η
+/// (a regularised Coulomb law without per-pair state; η = ρ/(2·12·Δt), so the frictions of a
+/// particle's pairs together never reverse its sliding within a step). Returns the force
+/// density on i and |f_t||v_t| (W/m³; times V the pair's dissipated power). From j's side every
+/// input changes sign exactly, so the two forces are exact opposites.
+#[inline(always)]
+fn pair_friction(d: [Real; 3], s: Real, dv: [Real; 3], mu: Real, eta: Real) -> ([Real; 3], Real) {
+    let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+    let inv_r2 = if r2 > 0.0 { 1.0 / r2 } else { 0.0 };
+    let vn = (d[0] * dv[0] + d[1] * dv[1] + d[2] * dv[2]) * inv_r2;
+    let vt = [dv[0] - d[0] * vn, dv[1] - d[1] * vn, dv[2] - d[2] * vn];
+    let vt2 = vt[0] * vt[0] + vt[1] * vt[1] + vt[2] * vt[2];
+    let vtn = vt2.sqrt();
+    // |f_n| = s r (s ≥ 0 for a pair in contact, 0 otherwise).
+    let ft = (mu * s * r2.sqrt()).min(eta * vtn);
+    let k = if vtn > 0.0 { ft / vtn } else { 0.0 };
+    ([-vt[0] * k, -vt[1] * k, -vt[2] * k], ft * vtn)
 }
 
 /// The candidate list as each particle's partners (both ends of every pair), so that each
@@ -167,6 +196,7 @@ impl IceContact {
             fresh: Vec::new(),
             fresh_scanned: 0,
             gathered: Vec::new(),
+            friction_w: 0.0,
         }
     }
 
@@ -184,12 +214,18 @@ impl IceContact {
     /// themselves on a small grid of their current places — and the list's pairs that involve
     /// them are skipped. So the rebuild rate follows the bulk of the ice, not its fastest
     /// particle.
+    ///
+    /// With `params.ice_friction` μ > 0 each pair in contact also feels Coulomb friction
+    /// against its sliding ([`pair_friction`]; the velocities are the body's, the step's
+    /// half-step ones during a step; `dt` sets the friction's viscous limit), and
+    /// `friction_w` is the power it dissipated.
     pub fn apply(
         &mut self,
         body: &mut PdBody,
         pos: &[Vec<Real>; 3],
         params: &ContactParams,
         motion: Option<&MotionBound>,
+        dt: f64,
     ) {
         let n = body.len();
         let dx = body.lattice.dx;
@@ -289,7 +325,19 @@ impl IceContact {
         // The force density factor of Eq. 10 at squared distance r2 < R².
         let factor = |r2: Real| k_sh * (1.0 / r2.sqrt() - inv_range);
         let at = |i: usize| [pos[0][i], pos[1][i], pos[2][i]];
-        let pair_force = |i: usize, j: usize| -> Option<[Real; 3]> {
+        let mu = params.ice_friction as Real;
+        let friction = mu > 0.0;
+        let eta = (body.pmb.density / (2.0 * super::ICE_FRICTION_PARTNERS * dt)) as Real;
+        let vel = &body.v;
+        let dv = |i: usize, j: usize| {
+            [
+                vel[0][i] - vel[0][j],
+                vel[1][i] - vel[1][j],
+                vel[2][i] - vel[2][j],
+            ]
+        };
+        // A pair's force density on i and its friction's power density (0 without friction).
+        let pair_force = |i: usize, j: usize| -> Option<([Real; 3], Real)> {
             let (a, b) = (at(i), at(j));
             let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
             let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
@@ -297,7 +345,12 @@ impl IceContact {
                 return None;
             }
             let s = factor(r2);
-            Some([d[0] * s, d[1] * s, d[2] * s])
+            let f = [d[0] * s, d[1] * s, d[2] * s];
+            if !friction {
+                return Some((f, 0.0));
+            }
+            let (ft, p) = pair_friction(d, s, dv(i, j), mu, eta);
+            Some(([f[0] + ft[0], f[1] + ft[1], f[2] + ft[2]], p))
         };
         // The list's pairs: each particle with partners sums the forces of its own (the list
         // is indexed at its rebuild, or here after a resume).
@@ -320,6 +373,7 @@ impl IceContact {
                 let fast_i = is_fast(i);
                 let mut acc = [0.0 as Real; 3];
                 let mut count = 0u32;
+                let mut power = 0.0f64;
                 for &j in &index.partner[a..b] {
                     let q = at(j as usize);
                     let d = [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
@@ -335,20 +389,32 @@ impl IceContact {
                     for (a, d) in acc.iter_mut().zip(d) {
                         *a += d * s;
                     }
+                    if friction {
+                        let (ft, pw) = pair_friction(d, s, dv(i, j as usize), mu, eta);
+                        for (a, f) in acc.iter_mut().zip(ft) {
+                            *a += f;
+                        }
+                        // Each pair's power once, from its lower end.
+                        if i < j as usize {
+                            power += pw as f64;
+                        }
+                    }
                 }
-                (acc, count)
+                (acc, count, power)
             })
             .collect_into_vec(&mut self.gathered);
         let mut in_contact = 0usize;
-        for (&i, &(acc, count)) in index.active.iter().zip(&self.gathered) {
+        let mut power = 0.0f64;
+        for (&i, &(acc, count, pw)) in index.active.iter().zip(&self.gathered) {
             let i = i as usize;
             for (k, a) in acc.iter().enumerate() {
                 body.force[k][i] += a;
             }
             in_contact += count as usize;
+            power += pw;
         }
         // The fresh pairs and the fast particles' pairs: few, summed in order.
-        let mut forces: Vec<Vec<(u32, u32, [Real; 3])>> = self
+        let mut forces: Vec<Vec<PairForce>> = self
             .fresh
             .par_chunks(8192)
             .map(|chunk| {
@@ -375,7 +441,7 @@ impl IceContact {
             let unbonded = |i: usize, j: usize| {
                 body.bond_between(i, j) != Some(true) && !body.contact_in_kernel(i, j)
             };
-            let found: Vec<Vec<(u32, u32, [Real; 3])>> = fast
+            let found: Vec<Vec<PairForce>> = fast
                 .par_chunks(64)
                 .enumerate()
                 .map(|(c, chunk)| {
@@ -413,12 +479,14 @@ impl IceContact {
         }
         self.fast = fast.len();
         self.pairs = in_contact + forces.iter().map(|v| v.len()).sum::<usize>();
-        for (i, j, f) in forces.into_iter().flatten() {
+        for (i, j, (f, pw)) in forces.into_iter().flatten() {
             for k in 0..3 {
                 body.force[k][i as usize] += f[k];
                 body.force[k][j as usize] -= f[k];
             }
+            power += pw as f64;
         }
+        self.friction_w = power * body.lattice.volume();
     }
 
     /// Rebuilds the candidate list: unbonded pairs closer than `range + skin`, sorted by

@@ -50,6 +50,16 @@ pub struct ContactParams {
     /// Not written to resolved scenarios while at its default.
     #[serde(skip_serializing_if = "is_default_exit_speed")]
     pub exit_speed_m_s: f64,
+    /// Coulomb friction coefficient μ between ice particles in contact (fragments sliding on
+    /// each other and on the sheet; 0 = frictionless, Eq. 10 as published). Not in the paper;
+    /// measured ice-on-ice values are 0.05–0.5 (docs/model.md, "Ice–ice friction"). Not
+    /// written to resolved scenarios while 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub ice_friction: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 /// Default of [`ContactParams::exit_speed_m_s`] (m/s).
@@ -88,6 +98,7 @@ impl Default for ContactParams {
             friction: 0.0,
             structure_model: StructureModel::Surface,
             exit_speed_m_s: DEFAULT_EXIT_SPEED_M_S,
+            ice_friction: 0.0,
         }
     }
 }
@@ -96,6 +107,11 @@ impl Default for ContactParams {
 /// stable time step: a wall of structure particles at spacing ≤ dx touches at most 4–5, and
 /// close-packed fragments add a few more.
 pub const CONTACT_PARTNERS_FOR_DT: f64 = 8.0;
+
+/// Most ice–ice contact partners one particle can have (close-packed equal spheres touch 12):
+/// the ice–ice friction's viscous limit η = ρ/(2·12·Δt) keeps the sum of a particle's pair
+/// frictions from reversing its sliding within a step.
+pub const ICE_FRICTION_PARTNERS: f64 = 12.0;
 
 /// Contact stiffness per particle for the stable time step (N/m⁴): partners · c_sh · V / (2 r_sh).
 pub fn contact_stiffness(c: f64, dx: f64, p: &ContactParams) -> f64 {

@@ -111,6 +111,8 @@ pub struct Dissipated {
     /// The kinetic energy of the water's added mass that pieces breaking off the intact sheet
     /// left behind (`water.added_mass_factor`; [`forces::AddedMass::shed_energy`]).
     pub added_mass_shed_j: f64,
+    /// Coulomb friction between ice particles in contact (`contact.ice_friction`).
+    pub ice_friction_j: f64,
 }
 
 impl Dissipated {
@@ -122,9 +124,10 @@ impl Dissipated {
         hull_rebound_j: f64::NAN,
         fixed_edges_j: f64::NAN,
         added_mass_shed_j: f64::NAN,
+        ice_friction_j: f64::NAN,
     };
 
-    /// The sum of the seven.
+    /// The sum of the eight.
     pub fn total_j(&self) -> f64 {
         self.water_drag_j
             + self.water_damping_j
@@ -133,9 +136,11 @@ impl Dissipated {
             + self.hull_rebound_j
             + self.fixed_edges_j
             + self.added_mass_shed_j
+            + self.ice_friction_j
     }
 
-    /// The five of checkpoint format 3, then the one format 4 added, then format 5's.
+    /// The five of checkpoint format 3, then the one format 4 added, then format 5's (format 9's
+    /// ice–ice friction comes at the payload's end).
     fn fields_mut(&mut self) -> [&mut f64; 7] {
         [
             &mut self.water_drag_j,
@@ -408,8 +413,10 @@ impl Simulation {
                 box_min.x
             )));
         }
-        if s.contact.ice_ice {
+        if s.contact.ice_ice && s.contact.ice_friction == 0.0 {
             // Broken nearest-neighbour bonds' contact in the bond kernel (where it is AVX-512).
+            // Not with ice–ice friction, which reads the velocities: the contact list then
+            // holds those pairs too, as it does with the portable kernel.
             ice.set_kernel_contact(Some(crate::bonds::KernelContact {
                 k_sh: s.contact.stiffness_factor * ice.micro_modulus * ice.lattice.volume(),
                 range: contact::ice_ice_range(&s.contact, dx, ice.pmb.s0_compression),
@@ -739,6 +746,9 @@ impl Simulation {
         d.hull_friction_j += hull.friction_w * dt;
         d.hull_rebound_j += hull.rebound_w * dt;
         d.fixed_edges_j += hull.held_w * dt;
+        if self.scenario.contact.ice_ice {
+            d.ice_friction_j += self.ice_contact.friction_w * dt;
+        }
         self.kick_pending = true;
         let tm = &mut self.timings;
         tm.integrate_s += (t1 - t0).as_secs_f64();
@@ -863,6 +873,7 @@ impl Simulation {
                 &self.pos,
                 &self.scenario.contact,
                 Some(&self.motion),
+                dt,
             );
         }
         let t_ice = Instant::now();

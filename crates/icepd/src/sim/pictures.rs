@@ -309,6 +309,7 @@ pub(super) fn plot_energy(dir: &Path) -> Result<(), SimError> {
         "hull_rebound_j" => "rebound limit",
         "fixed_edges_j" => "fixed edges",
         "added_mass_shed_j" => "added mass shed",
+        "ice_friction_j" => "ice-ice friction",
         "remainder_j" => "rest",
         other => other,
     };

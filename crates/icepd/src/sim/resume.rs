@@ -218,6 +218,8 @@ pub(super) fn write_checkpoint(
             e.f64s(&st.mount_y)?;
             e.f64s(&st.mount_vx)?;
         }
+        // Format 9: the ice–ice friction's tally.
+        e.f64(sim.dissipated.ice_friction_j)?;
         Ok(())
     })?;
     Ok(n)
@@ -331,6 +333,11 @@ pub(super) fn read_checkpoint(dir: &Path, sim: &mut Simulation) -> Result<LoopSt
             // Format 4 came before the added mass, so nothing was shed.
             sim.dissipated.added_mass_shed_j = 0.0;
         }
+        if (3..=8).contains(&header.version) {
+            // Before format 9 there was no ice–ice friction (and a scenario with it has a hash
+            // no older checkpoint matches); format 9 reads it at the payload's end.
+            sim.dissipated.ice_friction_j = 0.0;
+        }
         // Before format 6 the panels were read at the rows only: the span resumed in starts
         // empty, and its row holds the most loaded panel of the steps after the resume.
         if header.version >= 6 {
@@ -376,6 +383,9 @@ pub(super) fn read_checkpoint(dir: &Path, sim: &mut Simulation) -> Result<LoopSt
             {
                 return Err(CheckpointError::Corrupt("mount series lengths".into()));
             }
+        }
+        if header.version >= 9 {
+            sim.dissipated.ice_friction_j = d.f64()?;
         }
         Ok(st)
     })?;

@@ -350,7 +350,7 @@ fn load_columns(sim: &Simulation) -> Vec<&'static str> {
 
 /// Columns of `energy.csv`: the energy budget ([`EnergyBudget`]) at each log line; NaN where a
 /// term is not known (a run resumed from an older checkpoint).
-pub const ENERGY_COLUMNS: [&str; 18] = [
+pub const ENERGY_COLUMNS: [&str; 19] = [
     "t_s",
     "step",
     "structure_work_j",
@@ -368,11 +368,12 @@ pub const ENERGY_COLUMNS: [&str; 18] = [
     "hull_rebound_j",
     "fixed_edges_j",
     "added_mass_shed_j",
+    "ice_friction_j",
     "remainder_j",
 ];
 
 /// One row of `energy.csv`.
-fn energy_row(time: f64, step: u64, e: &EnergyBudget) -> [f64; 18] {
+fn energy_row(time: f64, step: u64, e: &EnergyBudget) -> [f64; 19] {
     let d = e.dissipated.unwrap_or(Dissipated::UNKNOWN);
     let known = |x: Option<f64>| x.unwrap_or(f64::NAN);
     [
@@ -393,6 +394,7 @@ fn energy_row(time: f64, step: u64, e: &EnergyBudget) -> [f64; 18] {
         d.hull_rebound_j,
         d.fixed_edges_j,
         d.added_mass_shed_j,
+        d.ice_friction_j,
         known(e.remainder_j),
     ]
 }

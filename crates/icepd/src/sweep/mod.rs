@@ -79,7 +79,7 @@ pub const RESULT_COLUMNS: [&str; 16] = [
 /// Where each case's structure work went (`summary.json` `energy`): the work W (J), then each
 /// term as a share of W. Columns of `sweep.csv` after the resolution and stretches, and a table
 /// of `sweep.md`; NaN for a case whose summary predates the term (sessions 20, 22, 23).
-pub const ENERGY_COLUMNS: [&str; 10] = [
+pub const ENERGY_COLUMNS: [&str; 11] = [
     "structure_work_j",
     "kinetic_share",
     "bonds_share",
@@ -89,6 +89,7 @@ pub const ENERGY_COLUMNS: [&str; 10] = [
     "water_dissipation_share",
     "hull_dissipation_share",
     "fixed_edges_share",
+    "ice_friction_share",
     "rest_share",
 ];
 

@@ -230,6 +230,8 @@ struct EnergyFields {
     fixed_edges_j: Option<f64>,
     #[serde(default)]
     added_mass_shed_j: Option<f64>,
+    #[serde(default)]
+    ice_friction_j: Option<f64>,
     remainder_j: Option<f64>,
 }
 
@@ -265,6 +267,15 @@ impl EnergyFields {
             // hull terms there); without any tallies: unknown.
             share(
                 self.fixed_edges_j
+                    .unwrap_or(if self.hull_rebound_j.is_some() {
+                        0.0
+                    } else {
+                        f64::NAN
+                    }),
+            ),
+            // Summaries with the other tallies but before this one had no ice–ice friction.
+            share(
+                self.ice_friction_j
                     .unwrap_or(if self.hull_rebound_j.is_some() {
                         0.0
                     } else {

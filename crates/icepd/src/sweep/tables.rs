@@ -43,7 +43,7 @@ fn energy_md(s: &mut String, sweep: &Sweep, results: &[CaseResult]) {
         return;
     }
     s.push_str("\n## Where the structure's work went\n\n");
-    s.push_str("The work W of the structure on the ice over the run, and each term of the energy budget (`summary.json` `energy`, docs/model.md \"Energy budget\") as a share of W: the ice's kinetic energy (and the water's under the sheet, with added mass), its intact bonds, fracture (the energy the broken bonds took), gravity and buoyancy, the elastic energy the hull and ice–ice contacts hold, what water drag and damping took (and the added mass that pieces breaking off the sheet shed), what the hull (crushing, friction, the rebound limit) dissipated, the structure's work on the fixed edges' held particles (a boundary, once the structure reaches one), and the rest. — where a case's summary predates the term.\n\n");
+    s.push_str("The work W of the structure on the ice over the run, and each term of the energy budget (`summary.json` `energy`, docs/model.md \"Energy budget\") as a share of W: the ice's kinetic energy (and the water's under the sheet, with added mass), its intact bonds, fracture (the energy the broken bonds took), gravity and buoyancy, the elastic energy the hull and ice–ice contacts hold, what water drag and damping took (and the added mass that pieces breaking off the sheet shed), what the hull (crushing, friction, the rebound limit) dissipated, the structure's work on the fixed edges' held particles (a boundary, once the structure reaches one), what friction between ice particles dissipated, and the rest. — where a case's summary predates the term.\n\n");
     md_header(
         s,
         sweep,
@@ -57,6 +57,7 @@ fn energy_md(s: &mut String, sweep: &Sweep, results: &[CaseResult]) {
             "water drag and damping",
             "hull",
             "fixed edges",
+            "ice-ice friction",
             "rest",
             "case",
         ],

@@ -127,3 +127,32 @@ pub fn run_budget(s: &Scenario) -> (Simulation, EnergyBudget) {
     let b = sim.energy_budget(work);
     (sim, b)
 }
+
+/// A vertical cylinder (R = 0.8 m) pushed at 2 m/s through a 5 × 5 × 0.6 m sheet for 0.5 s,
+/// with the TOML tables `tables` and the extra `[run]` keys `run`.
+pub fn budget_cylinder(tables: &str, run: &str) -> Scenario {
+    Scenario::from_toml(&format!(
+        r#"
+title = "energy budget"
+[ice]
+length_m = 5.0
+width_m = 5.0
+thickness_m = 0.6
+layers = 3
+[structure]
+speed_m_per_s = 2.0
+start_gap_m = 0.0
+[structure.shape]
+kind = "vertical_cylinder"
+radius_m = 0.8
+height_m = 4.0
+{tables}
+[run]
+duration_s = 0.5
+snapshot_interval_s = 0.0
+vtk = false
+images = false
+{run}"#
+    ))
+    .unwrap()
+}
