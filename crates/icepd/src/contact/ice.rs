@@ -389,7 +389,9 @@ impl IceContact {
                     for (a, d) in acc.iter_mut().zip(d) {
                         *a += d * s;
                     }
-                    if friction {
+                    // Friction only where the pair touches (most candidates late in a run are
+                    // broken nearest-neighbour bonds at rest just beyond the range).
+                    if friction && touching {
                         let (ft, pw) = pair_friction(d, s, dv(i, j as usize), mu, eta);
                         for (a, f) in acc.iter_mut().zip(ft) {
                             *a += f;
