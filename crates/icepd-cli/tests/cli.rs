@@ -437,7 +437,7 @@ fn sigterm_and_sigint_checkpoint_and_resume_writes_an_identical_csv() {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("whole/summary.json")).unwrap())
             .unwrap();
-    assert!(energy.lines().count() > 2 && last.len() == 18, "{energy}");
+    assert!(energy.lines().count() > 2 && last.len() == 19, "{energy}");
     let work = summary["energy"]["structure_work_j"].as_f64().unwrap();
     assert!((last[2] / work - 1.0).abs() < 1e-12, "{energy}");
     assert!(d.join("whole/plots/energy.png").is_file());
