@@ -639,6 +639,7 @@ fn tables_and_fits_hold_the_case_results() {
             "resistance_std_engaged_n",
             "mean_vertical_n",
             "max_vertical_n",
+            "min_vertical_n",
             "mean_load_magnitude_n",
             "mean_load_magnitude_engaged_n",
             "max_load_magnitude_n",

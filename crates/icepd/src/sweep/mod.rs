@@ -57,7 +57,7 @@ use std::sync::Mutex;
 use toml::{Table, Value};
 
 /// The per-case results a sweep tabulates (columns of `sweep.csv` after the varied keys).
-pub const RESULT_COLUMNS: [&str; 16] = [
+pub const RESULT_COLUMNS: [&str; 17] = [
     "mean_resistance_n",
     "mean_resistance_engaged_n",
     "max_resistance_n",
@@ -65,6 +65,7 @@ pub const RESULT_COLUMNS: [&str; 16] = [
     "resistance_std_engaged_n",
     "mean_vertical_n",
     "max_vertical_n",
+    "min_vertical_n",
     "mean_load_magnitude_n",
     "mean_load_magnitude_engaged_n",
     "max_load_magnitude_n",

@@ -172,6 +172,10 @@ struct SummaryFields {
     resistance_std_engaged_n: Option<f64>,
     mean_vertical_n: Option<f64>,
     max_vertical_n: Option<f64>,
+    /// The most downward vertical load; absent from summaries written before it was recorded
+    /// (session 32), null where a run resumed from an older checkpoint (format < 7): NaN.
+    #[serde(default)]
+    min_vertical_n: Option<f64>,
     /// Absent from summaries written before it was recorded (session 16): computed from the
     /// case's `ice_load.csv` over the summary's windows.
     #[serde(default)]
@@ -785,6 +789,7 @@ fn read_result(dir: &Path, case: &Case) -> Result<CaseResult, SweepError> {
             f(sd[1]),
             f(s.mean_vertical_n),
             f(s.max_vertical_n),
+            f(s.min_vertical_n),
             f(magnitude.map(|m| m.mean_n)),
             f(magnitude.and_then(|m| m.mean_engaged_n)),
             f(magnitude.map(|m| m.max_n)),

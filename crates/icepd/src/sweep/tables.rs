@@ -217,6 +217,7 @@ fn quantity_title(q: &str) -> &'static str {
         "resistance_std_engaged_n" => "engaged resistance sd (N)",
         "mean_vertical_n" => "mean vertical (N)",
         "max_vertical_n" => "max vertical (N)",
+        "min_vertical_n" => "min vertical (N)",
         "mean_load_magnitude_n" => "mean load magnitude (N)",
         "mean_load_magnitude_engaged_n" => "engaged mean load magnitude (N)",
         "max_load_magnitude_n" => "max load magnitude (N)",
@@ -231,12 +232,13 @@ fn quantity_title(q: &str) -> &'static str {
 }
 
 /// The results `sweep.md` shows after the comparisons with the formulas and references.
-const MD_QUANTITIES: [&str; 10] = [
+const MD_QUANTITIES: [&str; 11] = [
     "mean_resistance_engaged_n",
     "max_resistance_n",
     "resistance_std_engaged_n",
     "mean_vertical_n",
     "max_vertical_n",
+    "min_vertical_n",
     "mean_load_magnitude_engaged_n",
     "max_load_magnitude_n",
     "load_period_s",
