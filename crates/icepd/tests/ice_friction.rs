@@ -47,6 +47,86 @@ fn sliding_pair(strain: f64, v1: f64, mu: f64, dt: f64) -> ([f64; 3], [f64; 3], 
     (f(0), f(1), contact.friction_w)
 }
 
+/// How the pair of `sliding_pair` reaches the contact: from the list built at a rebuild, as a
+/// bond broken since the last rebuild, or with a particle that moved more than half a skin
+/// since it (a "fast" one, searched on its own).
+#[derive(Clone, Copy, Debug)]
+enum Path {
+    List,
+    Fresh,
+    Fast,
+}
+
+/// [`sliding_pair`]'s force densities and power, the pair reaching the contact by `path`.
+fn sliding_pair_by(
+    path: Path,
+    strain: f64,
+    v1: f64,
+    mu: f64,
+    dt: f64,
+) -> ([f64; 3], [f64; 3], f64) {
+    if let Path::List = path {
+        return sliding_pair(strain, v1, mu, dt);
+    }
+    let l = Lattice::new([2, 1, 1], DX, [0.0; 3]);
+    let mut body = PdBody::new(
+        l.clone(),
+        Pmb::paper_ice(3.015 * DX),
+        PartialVolume::Off,
+        SurfaceCorrection::Off,
+    );
+    let params = ContactParams {
+        ice_friction: mu,
+        ..ContactParams::default()
+    };
+    let positions = |body: &PdBody| -> [Vec<Real>; 3] {
+        std::array::from_fn(|k| {
+            (0..2)
+                .map(|i| l.position(i)[k] as Real + body.u[k][i])
+                .collect()
+        })
+    };
+    let mut contact = IceContact::new(2);
+    // The first evaluation builds the list: the pair intact at rest (fresh), or already broken
+    // in tension 0.2 dx apart (fast: particle 1 then moves 0.22 dx, beyond half a skin).
+    if let Path::Fast = path {
+        body.u[0][1] = (0.2 * DX) as Real;
+        body.compute_bond_forces();
+        assert_eq!(body.bond_between(0, 1), Some(false));
+    }
+    let pos = positions(&body);
+    contact.apply(&mut body, &pos, &params, None, dt);
+    body.u[0][1] = (-strain * DX) as Real;
+    body.v[1][1] = v1 as Real;
+    body.compute_bond_forces();
+    assert_eq!(body.bond_between(0, 1), Some(false), "the bond broke");
+    for k in 0..3 {
+        body.force[k].fill(0.0);
+    }
+    let pos = positions(&body);
+    contact.apply(&mut body, &pos, &params, None, dt);
+    assert_eq!(contact.rebuilds, 1, "{path:?}: no rebuild in between");
+    assert_eq!(
+        contact.fast,
+        usize::from(matches!(path, Path::Fast)),
+        "{path:?}"
+    );
+    let f = |i: usize| std::array::from_fn(|k| body.force[k][i] as f64);
+    (f(0), f(1), contact.friction_w)
+}
+
+#[test]
+fn every_contact_path_applies_the_same_friction() {
+    for (v1, dt) in [(0.5, 1e-9), (1e-4, 5e-5)] {
+        let list = sliding_pair(0.02, v1, 0.3, dt);
+        assert!(list.0[1] > 0.0 && list.2 > 0.0, "{list:?}");
+        for path in [Path::Fresh, Path::Fast] {
+            let other = sliding_pair_by(path, 0.02, v1, 0.3, dt);
+            assert_eq!(other, list, "{path:?}, v_t = {v1} m/s");
+        }
+    }
+}
+
 /// Eq. 10's normal force density on particle 0 (N/m³, along −x) at compression `strain`.
 fn normal_force(strain: f64) -> f64 {
     let pmb = Pmb::paper_ice(3.015 * DX);
