@@ -47,12 +47,11 @@ fn sliding_pair(strain: f64, v1: f64, mu: f64, dt: f64) -> ([f64; 3], [f64; 3], 
     (f(0), f(1), contact.friction_w)
 }
 
-/// How the pair of `sliding_pair` reaches the contact: from the list built at a rebuild, as a
-/// bond broken since the last rebuild, or with a particle that moved more than half a skin
-/// since it (a "fast" one, searched on its own).
+/// How the pair of `sliding_pair` reaches the contact other than from the list built at a
+/// rebuild (which `sliding_pair` uses): as a bond broken since the last rebuild, or with a
+/// particle that moved more than half a skin since it (a "fast" one, searched on its own).
 #[derive(Clone, Copy, Debug)]
 enum Path {
-    List,
     Fresh,
     Fast,
 }
@@ -65,9 +64,6 @@ fn sliding_pair_by(
     mu: f64,
     dt: f64,
 ) -> ([f64; 3], [f64; 3], f64) {
-    if let Path::List = path {
-        return sliding_pair(strain, v1, mu, dt);
-    }
     let l = Lattice::new([2, 1, 1], DX, [0.0; 3]);
     let mut body = PdBody::new(
         l.clone(),
