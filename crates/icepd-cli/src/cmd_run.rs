@@ -305,6 +305,28 @@ pub fn check(a: &CheckArgs) -> Result<()> {
                 "none".into()
             }
         );
+        let c = &s.contact;
+        let or_none = |on: bool, what: String| if on { what } else { "none".into() };
+        println!(
+            "contact: c_sh = {} c within 2 r_sh = {:.4} m; structure \"{}\"; crushing cap {}; hull friction {}; ice–ice contact {}, friction {}",
+            c.stiffness_factor,
+            2.0 * c.radius_factor * r.dx_m,
+            match c.structure_model {
+                icepd::contact::StructureModel::Surface => "surface",
+                icepd::contact::StructureModel::Particles => "particles",
+            },
+            or_none(
+                c.crushing_pressure_pa > 0.0,
+                format!(
+                    "{} MPa ({:.1} kN a particle)",
+                    c.crushing_pressure_pa / 1e6,
+                    c.crushing_pressure_pa * r.dx_m * r.dx_m / 1e3
+                )
+            ),
+            or_none(c.friction > 0.0, format!("μ = {}", c.friction)),
+            if c.ice_ice { "on" } else { "off" },
+            or_none(c.ice_friction > 0.0, format!("μ = {}", c.ice_friction)),
+        );
         println!(
             "time step: {:.4e} s (stable limit {:.4e} s); {} steps for {} s",
             r.dt_s, r.stable_dt_s, r.steps, s.run.duration_s

@@ -1233,6 +1233,18 @@ fn run_and_check_take_settings_and_name_a_bad_key() {
     let speed = v["speed_m_per_s"].as_f64().unwrap();
     let line = v["lattice_line_hz"].as_f64().unwrap();
     assert!((line - speed / 0.375).abs() < 1e-12, "{v}");
+    // The contact line says which contact physics is on.
+    let (code, out, err) = icepd(&["check", "--set", "contact.ice_friction=0.2"], &d);
+    assert_eq!(code, 0, "{err}");
+    let contact = out.lines().find(|l| l.starts_with("contact:")).expect(&out);
+    assert!(
+        contact.contains("hull friction none")
+            && contact.contains("ice–ice contact on, friction μ = 0.2"),
+        "{contact}"
+    );
+    let (code, _, err) = icepd(&["check", "--set", "contact.ice_friction=1.5"], &d);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("contact.ice_friction = 1.5"), "{err}");
     let (code, _, err) = icepd(&["run", "--set", "water.bouyancy=hydrostatic"], &d);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("water.bouyancy"), "{err}");
