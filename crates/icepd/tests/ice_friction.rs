@@ -14,49 +14,24 @@ use icepd::sim::Simulation;
 
 const DX: f64 = 0.125;
 
-/// Two particles whose bond broke in compression, pressed together along x by `strain`·dx,
-/// particle 1 sliding past particle 0 at `v1` (m/s) along y: the force densities on both after
-/// one contact evaluation with friction μ and step `dt`, and the power booked.
-fn sliding_pair(strain: f64, v1: f64, mu: f64, dt: f64) -> ([f64; 3], [f64; 3], f64) {
-    let l = Lattice::new([2, 1, 1], DX, [0.0; 3]);
-    let mut body = PdBody::new(
-        l.clone(),
-        Pmb::paper_ice(3.015 * DX),
-        PartialVolume::Off,
-        SurfaceCorrection::Off,
-    );
-    body.u[0][1] = (-strain * DX) as Real;
-    body.v[1][1] = v1 as Real;
-    let pos: [Vec<Real>; 3] = std::array::from_fn(|k| {
-        (0..2)
-            .map(|i| l.position(i)[k] as Real + body.u[k][i])
-            .collect()
-    });
-    body.compute_bond_forces();
-    assert_eq!(body.bond_between(0, 1), Some(false), "the bond broke");
-    let params = ContactParams {
-        ice_friction: mu,
-        ..ContactParams::default()
-    };
-    let mut contact = IceContact::new(2);
-    for k in 0..3 {
-        body.force[k].fill(0.0);
-    }
-    contact.apply(&mut body, &pos, &params, None, dt);
-    let f = |i: usize| std::array::from_fn(|k| body.force[k][i] as f64);
-    (f(0), f(1), contact.friction_w)
-}
-
-/// How the pair of `sliding_pair` reaches the contact other than from the list built at a
-/// rebuild (which `sliding_pair` uses): as a bond broken since the last rebuild, or with a
-/// particle that moved more than half a skin since it (a "fast" one, searched on its own).
+/// How the pair of [`sliding_pair`] reaches the contact: from the list built at a rebuild, as
+/// a bond broken since the last rebuild, or with a particle that moved more than half a skin
+/// since it (a "fast" one, searched on its own).
 #[derive(Clone, Copy, Debug)]
 enum Path {
+    List,
     Fresh,
     Fast,
 }
 
-/// [`sliding_pair`]'s force densities and power, the pair reaching the contact by `path`.
+/// Two particles whose bond broke in compression, pressed together along x by `strain`·dx,
+/// particle 1 sliding past particle 0 at `v1` (m/s) along y: the force densities on both after
+/// one contact evaluation with friction μ and step `dt`, and the power booked.
+fn sliding_pair(strain: f64, v1: f64, mu: f64, dt: f64) -> ([f64; 3], [f64; 3], f64) {
+    sliding_pair_by(Path::List, strain, v1, mu, dt)
+}
+
+/// [`sliding_pair`], the pair reaching the contact by `path`.
 fn sliding_pair_by(
     path: Path,
     strain: f64,
@@ -83,15 +58,18 @@ fn sliding_pair_by(
         })
     };
     let mut contact = IceContact::new(2);
-    // The first evaluation builds the list: the pair intact at rest (fresh), or already broken
-    // in tension 0.2 dx apart (fast: particle 1 then moves 0.22 dx, beyond half a skin).
+    // Fresh and fast: a first evaluation builds the list, with the pair intact at rest (fresh)
+    // or already broken in tension 0.2 dx apart (fast: particle 1 then moves 0.22 dx, beyond
+    // half a skin). List: the evaluation below is the rebuild.
     if let Path::Fast = path {
         body.u[0][1] = (0.2 * DX) as Real;
         body.compute_bond_forces();
         assert_eq!(body.bond_between(0, 1), Some(false));
     }
-    let pos = positions(&body);
-    contact.apply(&mut body, &pos, &params, None, dt);
+    if !matches!(path, Path::List) {
+        let pos = positions(&body);
+        contact.apply(&mut body, &pos, &params, None, dt);
+    }
     body.u[0][1] = (-strain * DX) as Real;
     body.v[1][1] = v1 as Real;
     body.compute_bond_forces();
@@ -101,7 +79,7 @@ fn sliding_pair_by(
     }
     let pos = positions(&body);
     contact.apply(&mut body, &pos, &params, None, dt);
-    assert_eq!(contact.rebuilds, 1, "{path:?}: no rebuild in between");
+    assert_eq!(contact.rebuilds, 1, "{path:?}: one rebuild");
     assert_eq!(
         contact.fast,
         usize::from(matches!(path, Path::Fast)),
