@@ -1,7 +1,7 @@
 //! `icepd compare`: runs side by side, their loads over a common window and the figures of
 //! their summaries (`icepd::analysis::compare`).
 
-use crate::{flag_out_of_range, input_error};
+use crate::{check_window_flags, input_error};
 use anyhow::Result;
 use icepd::analysis::compare::{self, RunRecord};
 use std::path::PathBuf;
@@ -26,11 +26,7 @@ pub struct CompareArgs {
 }
 
 pub fn run(a: &CompareArgs) -> Result<()> {
-    for (flag, v) in [("--from-s", a.from_s), ("--to-s", a.to_s)] {
-        if let Some(v) = v.filter(|v| !v.is_finite()) {
-            return Err(flag_out_of_range(flag, v, "a finite time (s)"));
-        }
-    }
+    check_window_flags(a.from_s, a.to_s)?;
     let runs = a
         .dirs
         .iter()

@@ -2,7 +2,7 @@
 //! (`ice_load.csv`), with the estimator of the run summary (`analysis::dominant_period`), so
 //! that histories written before a change of the estimator can be read again.
 
-use crate::{flag_out_of_range, input_error};
+use crate::{check_window_flags, flag_out_of_range, input_error};
 use anyhow::Result;
 use std::path::{Path, PathBuf};
 
@@ -144,11 +144,7 @@ pub(crate) fn read_window(
         })
         .unwrap_or(f64::NEG_INFINITY);
     let to = to_s.unwrap_or(f64::INFINITY);
-    for (flag, v) in [("--from-s", from_s), ("--to-s", to_s)] {
-        if let Some(v) = v.filter(|v| !v.is_finite()) {
-            return Err(flag_out_of_range(flag, v, "a finite time (s)"));
-        }
-    }
+    check_window_flags(from_s, to_s)?;
     if to <= from {
         return Err(flag_out_of_range(
             "--to-s",

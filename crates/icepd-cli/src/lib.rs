@@ -346,6 +346,17 @@ pub fn flag_out_of_range(
     ))
 }
 
+/// `--from-s` and `--to-s`, the time window the load-history commands share: each, if given,
+/// must be a finite time.
+pub fn check_window_flags(from_s: Option<f64>, to_s: Option<f64>) -> anyhow::Result<()> {
+    for (flag, v) in [("--from-s", from_s), ("--to-s", to_s)] {
+        if let Some(v) = v.filter(|v| !v.is_finite()) {
+            return Err(flag_out_of_range(flag, v, "a finite time (s)"));
+        }
+    }
+    Ok(())
+}
+
 fn init_logging() {
     let filter = tracing_subscriber::EnvFilter::try_from_env("ICEPD_LOG")
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));

@@ -947,6 +947,18 @@ fn compare_sets_runs_side_by_side_over_their_common_window() {
     );
     let (code, _, err) = icepd(&["compare", "a"], &d);
     assert_eq!(code, 2, "{err}");
+    // A window edge that is not a time: compare and period say which flag, in the same words.
+    for args in [
+        ["compare", "a", "b", "--to-s", "nan"],
+        ["period", "a/ice_load.csv", "--to-s", "nan", "--json"],
+    ] {
+        let (code, _, err) = icepd(&args, &d);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(
+            err.contains("--to-s = NaN is out of range; allowed: a finite time (s)"),
+            "{args:?}: {err}"
+        );
+    }
 }
 
 #[test]
