@@ -257,3 +257,26 @@ fn the_definition_finder_tells_items_from_mentions() {
     );
     assert!(!defines(text, "y"), "a local binding is not an item");
 }
+
+/// The README states the checkpoint format version and which older versions still resume;
+/// a version bump that forgets it fails here.
+#[test]
+fn the_readme_states_the_checkpoint_format_version_of_the_code() {
+    let p = crate_dir().join("../../README.md");
+    let readme = std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    let v = icepd::checkpoint::VERSION;
+    let stated = format!("`checkpoint.bin` (format version {v},");
+    assert!(
+        readme.replace('\n', " ").contains(&stated),
+        "README.md must say {stated:?} (checkpoint::VERSION)"
+    );
+    let older = format!(
+        "versions {}–{} still resume",
+        icepd::checkpoint::OLDEST_READABLE,
+        v - 1
+    );
+    assert!(
+        readme.replace('\n', " ").contains(&older),
+        "README.md must say {older:?} (checkpoint::OLDEST_READABLE)"
+    );
+}
