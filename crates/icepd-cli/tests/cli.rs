@@ -454,7 +454,7 @@ fn sigterm_and_sigint_checkpoint_and_resume_writes_an_identical_csv() {
     assert_eq!(rec["status"], "interrupted");
     // The CSV and the .pvd are valid as left: whole rows, every listed frame present.
     let csv = std::fs::read_to_string(d.join("o/ice_load.csv")).unwrap();
-    assert!(csv.ends_with('\n') && csv.lines().skip(1).all(|l| l.split(',').count() == 7));
+    assert!(csv.ends_with('\n') && csv.lines().skip(1).all(|l| l.split(',').count() == 10));
     let pvd = std::fs::read_to_string(d.join("o/vtk/ice.pvd")).unwrap();
     assert!(pvd.trim_end().ends_with("</VTKFile>"), "{pvd}");
     for f in pvd.split("file=\"").skip(1) {
@@ -2139,7 +2139,7 @@ fn a_mount_is_described_by_check_refused_when_bad_and_recorded_by_run() {
     assert_eq!(code, 0, "{err}");
     let csv = std::fs::read_to_string(d.join("o/ice_load.csv")).unwrap();
     assert!(
-        csv.starts_with("t_s,fx_n,fy_n,fz_n,resistance_n,structure_x_m,broken_bonds,mount_x_m,mount_y_m,mount_vx_m_per_s,mount_vy_m_per_s\n"),
+        csv.starts_with("t_s,fx_n,fy_n,fz_n,resistance_n,structure_x_m,broken_bonds,mx_nm,my_nm,mz_nm,mount_x_m,mount_y_m,mount_vx_m_per_s,mount_vy_m_per_s\n"),
         "{}",
         csv.lines().next().unwrap()
     );

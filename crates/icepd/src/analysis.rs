@@ -7,6 +7,7 @@ pub mod panels;
 pub mod spectrum;
 
 use crate::bonds::PdBody;
+use glam::DVec3;
 
 /// Fragment id per particle: connected components of the graph of intact bonds, numbered
 /// 0, 1, … by their smallest particle index (so ids are deterministic), largest fragment first
@@ -105,6 +106,26 @@ pub fn load_magnitude(
         mean_engaged_n: engaged.map(|[a, b]| window_mean(ts, &mag, a, b)),
         max_n: mag.iter().copied().fold(0.0, f64::max),
     }
+}
+
+/// The moment of the ice load about the structure's origin (N·m): Σ r × f over the ice
+/// particles in contact, with r a particle's position relative to the origin and f its force
+/// on the structure (the forces Eq. 11 sums), summed in f64 in the order given. The force
+/// acts along its line through the particle; any point of that line gives the same moment, so
+/// for the wall's normal force the particle stands for the contact point exactly (hull
+/// friction acts on the surface, at most the contact range from the particle).
+pub fn load_moment(contacts: &[(DVec3, DVec3)]) -> DVec3 {
+    contacts
+        .iter()
+        .fold(DVec3::ZERO, |m, (r, f)| m + r.cross(*f))
+}
+
+/// The moment about `point` of a load whose force is `force` and whose moment about the
+/// origin is `moment`: M_P = M_O − (P − O) × F, with `point` relative to the origin. What a
+/// user needs to move `ice_load.csv`'s moments to a ship's centre of gravity or a pile's
+/// mudline; it holds for the rows' means as for each step, as both are linear.
+pub fn moment_about(moment: DVec3, force: DVec3, point: DVec3) -> DVec3 {
+    moment - point.cross(force)
 }
 
 /// The sample interval of a load history's rows (s): the median spacing of `ts`, so that a
@@ -305,6 +326,28 @@ pub fn peak_summary(ts: &[f64], ys: &[f64], t0: f64, t1: f64) -> PeakSummary {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A beam of 2 m lever pushed back by 10 kN at its tip and lifted by 3 kN: the moment
+    /// about the origin by hand, and about the tip (where the force acts) nothing.
+    #[test]
+    fn the_moment_of_a_load_is_its_lever_arms_cross_its_forces() {
+        let tip = DVec3::new(2.0, 0.0, -0.5);
+        let f = DVec3::new(-1e4, 0.0, 3e3);
+        let m = load_moment(&[(tip, f)]);
+        // M = r × f = (r_y f_z − r_z f_y, r_z f_x − r_x f_z, r_x f_y − r_y f_x).
+        assert_eq!(m, DVec3::new(0.0, -0.5 * -1e4 - 2.0 * 3e3, 0.0));
+        assert_eq!(moment_about(m, f, tip), DVec3::ZERO);
+        // Two equal and opposite forces 1 m apart across the track: a pure couple, the same
+        // about every point.
+        let couple = [
+            (DVec3::new(0.0, 0.5, 0.0), DVec3::new(-100.0, 0.0, 0.0)),
+            (DVec3::new(0.0, -0.5, 0.0), DVec3::new(100.0, 0.0, 0.0)),
+        ];
+        let mc = load_moment(&couple);
+        assert_eq!(mc, DVec3::new(0.0, 0.0, 100.0));
+        let total: DVec3 = couple.iter().map(|c| c.1).sum();
+        assert_eq!(moment_about(mc, total, DVec3::new(7.0, -3.0, 2.0)), mc);
+    }
 
     #[test]
     fn window_std_is_the_sample_standard_deviation_inside_the_window() {

@@ -34,11 +34,14 @@ pub const MAGIC: [u8; 8] = *b"ICEPDCKP";
 /// count, then side, pressure, force and area per panel size); version 7 the most downward
 /// vertical load so far (one f64); version 8 a compliant structure's mount state (18 f64) and
 /// its offsets and x velocity at the load rows (three f64 series), written only for a scenario with a mount;
-/// version 9 the energy the ice–ice friction dissipated (one f64, at the end).
-pub const VERSION: u32 = 9;
+/// version 9 the energy the ice–ice friction dissipated (one f64); version 10 the ice load's
+/// moment about the structure's origin, summed since the last load row and at each row (per
+/// axis one f64 and one series, at the end).
+pub const VERSION: u32 = 10;
 /// The oldest version this build still reads (a version-1 checkpoint resumes with the broken
 /// bonds' energy unknown, versions 1 to 3 with the dissipated energy unknown, versions 1 to 6
-/// with the most downward vertical load unknown).
+/// with the most downward vertical load unknown, versions 1 to 9 with the load's moment
+/// unknown until the first row after the resume).
 pub const OLDEST_READABLE: u32 = 1;
 const HEADER_LEN: u64 = 8 + 4 + 4 + 8 + 8 + 4;
 

@@ -334,7 +334,7 @@ fn blow_up_stops_with_a_diagnostic_and_keeps_the_last_good_checkpoint() {
     let csv = String::from_utf8(read(&dir.join("ice_load.csv"))).unwrap();
     for line in csv.lines().skip(1) {
         let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
-        assert_eq!(v.len(), 7, "{line}");
+        assert_eq!(v.len(), 10, "{line}");
         assert!(v.iter().all(|x| x.is_finite()), "{line}");
     }
 }
@@ -360,10 +360,12 @@ fn run_record_and_resolved_scenario_are_written() {
 }
 
 /// Checkpoints of the older formats resume: format 1 (no fracture tally), 2 (no dissipation
-/// tallies), 3 (no fixed edges' tally), 4 (no added mass shed) and 5 (no hull panels' maxima
-/// since the last row) give the same loads, with what they did not carry reported unknown
-/// (format 4's shed is 0: it had no added mass). The panel row of the span resumed in holds
-/// only the steps after the resume, so it is at most the uninterrupted run's.
+/// tallies), 3 (no fixed edges' tally), 4 (no added mass shed), 5 (no hull panels' maxima
+/// since the last row) and 6–9 (no load moment) give the same loads, with what they did not
+/// carry reported unknown (format 4's shed is 0: it had no added mass). The panel row of the
+/// span resumed in holds only the steps after the resume, so it is at most the uninterrupted
+/// run's. Their `ice_load.csv` had no moment columns: rewritten with them, unknown up to the
+/// row of the span resumed in, and the uninterrupted run's after it.
 #[test]
 fn older_checkpoints_resume_with_what_they_lacked_unknown() {
     let s = scenario("");
@@ -380,7 +382,9 @@ fn older_checkpoints_resume_with_what_they_lacked_unknown() {
         "{:?}",
         full.energy
     );
-    // Format 9 appends the ice–ice friction's tally (one f64) to format 8, which adds only a
+    // Format 10 appends the load's moment (per axis: an f64, then a series of one f64 per
+    // row, after its u64 length) to format 9, which appends the ice–ice friction's tally
+    // (one f64) to format 8, which adds only a
     // mount's state (none here) to format 7, which appends the most downward vertical load
     // (one f64) to format 6, which appends
     // the hull panels' maxima (a count, then 4 f64 per panel size) to format 5, which appends the added mass shed to format 4, which appends the fixed edges'
@@ -399,19 +403,25 @@ fn older_checkpoints_resume_with_what_they_lacked_unknown() {
         (5, 0),
         (6, 0),
         (8, 0),
+        (9, 0),
     ] {
-        // Format 9 appends the ice–ice friction's tally (one f64) to all before it.
-        let tail =
-            tail + if version < 6 { panels } else { 0 } + if version < 7 { 8 } else { 0 } + 8;
         let dir = tempdir(&format!("v{version}-parts"));
         run_until(&s, &dir, Some(120), false);
+        let rows_at_checkpoint = csv_rows(&dir.join("ice_load.csv")).1.len();
+        let moment = 3 * (8 + 8 + 8 * rows_at_checkpoint);
+        // Format 9 appends the ice–ice friction's tally (one f64) to all before it.
+        let tail = tail
+            + if version < 6 { panels } else { 0 }
+            + if version < 7 { 8 } else { 0 }
+            + if version < 9 { 8 } else { 0 }
+            + moment;
         let ckpt = dir.join(CHECKPOINT_FILE);
         let bytes = read(&ckpt);
         // Format 8 adds only a mount's state, which this rigid run has none of.
-        assert_eq!(checkpoint::verify(&ckpt).unwrap().version, 9);
+        assert_eq!(checkpoint::verify(&ckpt).unwrap().version, 10);
         // The panel section starts with its count of sizes.
         assert_eq!(
-            bytes[bytes.len() - 16 - panels..][..8],
+            bytes[bytes.len() - 16 - moment - panels..][..8],
             (sides as u64).to_le_bytes()
         );
         let head = 8 + 4 + 4 + 8 + 8 + 4;
@@ -423,10 +433,53 @@ fn older_checkpoints_resume_with_what_they_lacked_unknown() {
         old.extend_from_slice(payload);
         std::fs::write(&ckpt, &old).unwrap();
         assert_eq!(checkpoint::verify(&ckpt).unwrap().version, version);
+        // ice_load.csv as those versions wrote it: without the moment columns.
+        let load_csv = dir.join("ice_load.csv");
+        let text = String::from_utf8(read(&load_csv)).unwrap();
+        let old_csv: String = text
+            .lines()
+            .map(|l| l.split(',').take(7).collect::<Vec<_>>().join(",") + "\n")
+            .collect();
+        std::fs::write(&load_csv, old_csv).unwrap();
         let RunOutcome::Completed(resumed) = run_until(&s, &dir, None, true) else {
             panic!("the format-{version} checkpoint resumes");
         };
-        assert!(read(&whole.join("ice_load.csv")) == read(&dir.join("ice_load.csv")));
+        let (whole_text, text) = (
+            String::from_utf8(read(&whole.join("ice_load.csv"))).unwrap(),
+            String::from_utf8(read(&load_csv)).unwrap(),
+        );
+        assert_eq!(whole_text.lines().count(), text.lines().count());
+        for (k, (a, b)) in whole_text.lines().zip(text.lines()).enumerate() {
+            let (a, b): (Vec<&str>, Vec<&str>) = (a.split(',').collect(), b.split(',').collect());
+            assert_eq!(a[..7], b[..7], "format {version}, line {k}");
+            // Line 0 is the header; line n the n-th row. Rows up to and including the one
+            // of the span resumed in (row 18: step 120 is in the span of steps 120–126) have
+            // no moment, the rest have the uninterrupted run's.
+            if k == 0 || k > rows_at_checkpoint + 1 {
+                assert_eq!(a[7..], b[7..], "format {version}, line {k}");
+            } else {
+                assert!(
+                    b[7..].iter().all(|c| *c == "NaN"),
+                    "format {version}, line {k}: {b:?}"
+                );
+            }
+        }
+        // The summary's mean is unknown if its window holds a row without the moment.
+        let last_unknown: f64 = text
+            .lines()
+            .nth(rows_at_checkpoint + 1)
+            .unwrap()
+            .split(',')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        if resumed.mean_window_s[0] <= last_unknown {
+            assert!(resumed.mean_moment_nm.iter().all(|m| m.is_nan()));
+        } else {
+            assert_eq!(resumed.mean_moment_nm, full.mean_moment_nm);
+        }
+        assert_eq!(resumed.mean_resistance_n, full.mean_resistance_n);
         // Step 120 is 1 step into a span of 7 (`load_every`): only that span's row may differ.
         let (a, b) = (panel_rows(&whole), panel_rows(&dir));
         assert_eq!(a.len(), b.len());

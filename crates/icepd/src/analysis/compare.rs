@@ -163,6 +163,8 @@ pub fn common_window(
 pub enum Unit {
     /// Newtons, shown in kN.
     Kilonewton,
+    /// Newton-metres, shown in kN·m.
+    KilonewtonMetre,
     Second,
     Count,
     /// A share (%) of the structure's work, `energy.structure_work_j`.
@@ -188,6 +190,22 @@ pub const SUMMARY_FIGURES: &[(&str, &str, Unit)] = &[
         Unit::Kilonewton,
     ),
     ("max_load_magnitude_n", "max |F|", Unit::Kilonewton),
+    (
+        "mean_moment_nm/0",
+        "mean roll moment",
+        Unit::KilonewtonMetre,
+    ),
+    (
+        "mean_moment_nm/1",
+        "mean pitch moment",
+        Unit::KilonewtonMetre,
+    ),
+    ("mean_moment_nm/2", "mean yaw moment", Unit::KilonewtonMetre),
+    (
+        "mean_moment_engaged_nm/1",
+        "mean pitch moment, engaged",
+        Unit::KilonewtonMetre,
+    ),
     ("load_period_s", "load period", Unit::Second),
     ("lindqvist_resistance_n", "Lindqvist", Unit::Kilonewton),
     ("broken_bonds", "broken bonds", Unit::Count),
@@ -254,8 +272,12 @@ fn relative(values: &[Option<f64>]) -> Vec<Option<f64>> {
 }
 
 fn lookup(v: &serde_json::Value, path: &str) -> Option<f64> {
+    // A level that is an array is indexed by number (`mean_moment_nm/1`).
     path.split('/')
-        .try_fold(v, |v, k| v.get(k))
+        .try_fold(v, |v, k| match (v.as_array(), k.parse::<usize>()) {
+            (Some(a), Ok(i)) => a.get(i),
+            _ => v.get(k),
+        })
         .and_then(serde_json::Value::as_f64)
 }
 
@@ -350,7 +372,7 @@ pub fn format_value(v: Option<f64>, unit: Unit) -> String {
         return "—".into();
     };
     match unit {
-        Unit::Kilonewton => md_num(v / 1000.0),
+        Unit::Kilonewton | Unit::KilonewtonMetre => md_num(v / 1000.0),
         Unit::Second if v != 0.0 && v.abs() < 1e-3 => format!("{v:.4e}"),
         Unit::Second => md_num(v),
         Unit::Count => thousands(v),
@@ -378,6 +400,7 @@ fn thousands(v: f64) -> String {
 fn unit_name(unit: Unit) -> &'static str {
     match unit {
         Unit::Kilonewton => " (kN)",
+        Unit::KilonewtonMetre => " (kN·m)",
         Unit::Second => " (s)",
         Unit::Count | Unit::ShareOfWork => "",
     }
@@ -497,6 +520,7 @@ mod tests {
         assert_eq!(w.mean_load_magnitude_n, 2500.0);
         // A second run at 1.1× the load, with a summary the first lacks.
         let s = serde_json::json!({"mean_resistance_n": 2750.0,
+            "mean_moment_nm": [10.0, -4500.0, null],
             "energy": {"structure_work_j": 200.0, "fracture_j": 50.0}});
         let b = record(
             &[0.0, 1.0, 2.0, 3.0, 4.0],
@@ -528,6 +552,12 @@ mod tests {
             "{md}"
         );
         assert!(md.contains("| work: fracture | — | 25.0% |"), "{md}");
+        // An array's entries by number; an unknown one (null) is not shown.
+        assert!(
+            md.contains("| mean pitch moment (kN·m) | — | -4.500 |"),
+            "{md}"
+        );
+        assert!(!md.contains("mean yaw moment"), "{md}");
         assert!(
             md.contains("A: run (no summary.json: not finished)"),
             "{md}"

@@ -58,6 +58,9 @@ pub struct Simulation {
     pub time: f64,
     /// Ice load on the structure from the last step (N), world axes.
     pub load: [f64; 3],
+    /// Its moment about the structure's origin (N·m, world axes; `analysis::load_moment`),
+    /// from the contacts `record_panels` reads; NaN for a step that did not read them.
+    pub moment: [f64; 3],
     /// Wall time spent in each part of the step (s), accumulated.
     pub timings: StepTimings,
     /// Broken-bond share per particle, for the water drag (None without drag).
@@ -492,6 +495,7 @@ impl Simulation {
             step: 0,
             time: 0.0,
             load: [0.0; 3],
+            moment: [0.0; 3],
             timings: StepTimings::default(),
             exposure,
             water_faces,
@@ -892,7 +896,11 @@ impl Simulation {
             &self.scenario.contact,
         );
         if self.record_panels {
-            self.panel_loads = self.read_panels(origin);
+            let contacts = self.contacts_in_structure_frame(origin);
+            self.moment = analysis::load_moment(&contacts).to_array();
+            self.panel_loads = self.panels.loads(&contacts);
+        } else {
+            self.moment = [f64::NAN; 3];
         }
         let t_end = Instant::now();
         // (t4, t5) with t4 − t3 the structure's share and t5 − t4 the ice–ice share.
@@ -900,20 +908,18 @@ impl Simulation {
         (t_start + structure, t_end)
     }
 
-    /// The most loaded hull panels of the structure contact just applied, from the force of
-    /// each ice particle in contact on the structure (those Eq. 11 sums), at its position in
-    /// the structure's frame.
-    fn read_panels(&self, origin: DVec3) -> Vec<PanelLoad> {
-        let contacts: Vec<(DVec3, DVec3)> = self
-            .structure_contact
+    /// The structure contact just applied: the force of each ice particle in contact on the
+    /// structure (those Eq. 11 sums), at its position relative to the structure's `origin`,
+    /// in particle order. The hull panels and the load's moment are read from it.
+    fn contacts_in_structure_frame(&self, origin: DVec3) -> Vec<(DVec3, DVec3)> {
+        self.structure_contact
             .recorded
             .iter()
             .map(|&(i, f)| {
                 let p = DVec3::from_array(std::array::from_fn(|k| self.pos[k][i as usize] as f64));
                 (p - origin, f)
             })
-            .collect();
-        self.panels.loads(&contacts)
+            .collect()
     }
 
     /// Lindqvist's resistance for this scenario's ship, ice and speed (no submersion term);

@@ -41,6 +41,11 @@ pub(super) struct LoopState {
     pub(super) mount_y: Vec<f64>,
     /// Its velocity relative to the carriage along x at each row (m/s).
     pub(super) mount_vx: Vec<f64>,
+    /// The load's moment about the structure's origin summed since the last CSV row (N·m;
+    /// NaN for a span resumed from a checkpoint of format 9 or older, which did not carry it).
+    pub(super) acc_moment: [f64; 3],
+    /// The moment at each row written so far (N·m; NaN for rows of such a span and before).
+    pub(super) moment: [Vec<f64>; 3],
 }
 
 impl LoopState {
@@ -72,6 +77,8 @@ impl LoopState {
             mount_x: Vec::new(),
             mount_y: Vec::new(),
             mount_vx: Vec::new(),
+            acc_moment: [0.0; 3],
+            moment: [Vec::new(), Vec::new(), Vec::new()],
         }
     }
 
@@ -159,6 +166,9 @@ impl LoopState {
             mount_x: Vec::new(),
             mount_y: Vec::new(),
             mount_vx: Vec::new(),
+            // Written after the rest of the payload (format 10), read by `read_checkpoint`.
+            acc_moment: [f64::NAN; 3],
+            moment: [Vec::new(), Vec::new(), Vec::new()],
         })
     }
 }
@@ -220,6 +230,11 @@ pub(super) fn write_checkpoint(
         }
         // Format 9: the ice–ice friction's tally.
         e.f64(sim.dissipated.ice_friction_j)?;
+        // Format 10: the load's moment, summed since the last row and at each row.
+        for k in 0..3 {
+            e.f64(st.acc_moment[k])?;
+            e.f64s(&st.moment[k])?;
+        }
         Ok(())
     })?;
     Ok(n)
@@ -386,6 +401,18 @@ pub(super) fn read_checkpoint(dir: &Path, sim: &mut Simulation) -> Result<LoopSt
         }
         if header.version >= 9 {
             sim.dissipated.ice_friction_j = d.f64()?;
+        }
+        if header.version >= 10 {
+            for k in 0..3 {
+                st.acc_moment[k] = d.f64()?;
+                st.moment[k] = d.f64s()?;
+            }
+            if st.moment.iter().any(|m| m.len() != st.ts.len()) {
+                return Err(CheckpointError::Corrupt("moment series lengths".into()));
+            }
+        } else {
+            // Before format 10 the moment was not recorded: unknown up to the next row.
+            st.moment = std::array::from_fn(|_| vec![f64::NAN; st.ts.len()]);
         }
         Ok(st)
     })?;

@@ -55,6 +55,17 @@ pub struct RunSummary {
     pub mean_load_magnitude_engaged_n: Option<f64>,
     /// Largest |F| of a row of `ice_load.csv` (N).
     pub max_load_magnitude_n: f64,
+    /// Mean moment of the ice load about the structure's origin over `mean_window_s` (N·m;
+    /// x roll, y pitch, z yaw, world axes; `ice_load.csv` `mx_nm,my_nm,mz_nm`): the origin
+    /// is the shape's own (docs/bodies.md; a bow's is its stem on the waterline), and
+    /// `analysis::moment_about` moves it elsewhere. Null where a row is unknown (a run
+    /// resumed from a checkpoint of format 9 or older).
+    pub mean_moment_nm: [f64; 3],
+    /// The same over `engaged_window_s` (N·m).
+    pub mean_moment_engaged_nm: Option<[f64; 3]>,
+    /// Per axis, the largest |moment| of a row of `ice_load.csv` (N·m; rows not known left
+    /// out).
+    pub max_abs_moment_nm: [f64; 3],
     /// [start, end] (s): from first contact plus the structure's waterline entrance length
     /// over its speed (`bodies::Shape::waterline_entrance_m`) to the end of the run.
     pub engaged_window_s: Option<[f64; 2]>,
@@ -319,8 +330,9 @@ pub struct RunProgress {
 /// Name of the checkpoint file in a run directory.
 pub const CHECKPOINT_FILE: &str = "checkpoint.bin";
 
-/// Columns of `ice_load.csv`.
-const LOAD_COLUMNS: [&str; 7] = [
+/// Columns of `ice_load.csv`: the load, the structure's place, the bonds broken, and the
+/// load's moment about the structure's origin (`Simulation::moment`).
+const LOAD_COLUMNS: [&str; 10] = [
     "t_s",
     "fx_n",
     "fy_n",
@@ -328,6 +340,9 @@ const LOAD_COLUMNS: [&str; 7] = [
     "resistance_n",
     "structure_x_m",
     "broken_bonds",
+    "mx_nm",
+    "my_nm",
+    "mz_nm",
 ];
 
 /// Columns `ice_load.csv` has after [`LOAD_COLUMNS`] for a compliant structure: its offset
@@ -406,7 +421,12 @@ fn resume_energy_csv(path: PathBuf, step: u64) -> Result<CsvWriter, SimError> {
     if !path.is_file() {
         return Ok(CsvWriter::create(path, &ENERGY_COLUMNS)?);
     }
-    upgrade_energy_csv(&path, step)?;
+    upgrade_csv(
+        &path,
+        &ENERGY_COLUMNS,
+        "an energy.csv",
+        Some(("step", step as f64)),
+    )?;
     let rows = output::read_columns(&path, ["step"])
         .map(|[steps]| steps.iter().take_while(|s| **s <= step as f64).count())
         .unwrap_or(0);
@@ -418,31 +438,47 @@ fn resume_energy_csv(path: PathBuf, step: u64) -> Result<CsvWriter, SimError> {
     )?)
 }
 
-/// An `energy.csv` begun by a version with fewer terms is rewritten with today's columns: its
-/// rows up to `step` kept, each value under its own name, the terms it lacked unknown (NaN).
-/// A file with today's header is left as it is.
-fn upgrade_energy_csv(path: &Path, step: u64) -> Result<(), SimError> {
+/// A CSV of the run begun by a version with fewer columns is rewritten with today's
+/// `columns`: each value under its own name, the columns it lacked unknown (NaN), its whole
+/// rows kept up to the first whose `until` column exceeds the given value (`energy.csv`: the
+/// rows past the checkpoint's step go). A file with today's header is left as it is; `what`
+/// names the file in the error for one that is not the run's.
+fn upgrade_csv(
+    path: &Path,
+    columns: &[&str],
+    what: &str,
+    until: Option<(&str, f64)>,
+) -> Result<(), SimError> {
     let text = std::fs::read_to_string(path)?;
     let mut lines = text.lines();
     let head: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    if head == ENERGY_COLUMNS {
+    if head == columns {
         return Ok(());
     }
     let bad = |why: &str| {
         SimError::Input(format!(
-            "{}: {why}; it is not an energy.csv icepd wrote",
+            "{}: {why}; it is not {what} icepd wrote",
             path.display()
         ))
     };
     let at = |name: &str| head.iter().position(|h| *h == name);
-    let step_at = at("step").ok_or_else(|| bad("no column \"step\""))?;
-    let from: Vec<Option<usize>> = ENERGY_COLUMNS.iter().map(|c| at(c)).collect();
+    let until = match until {
+        Some((name, max)) => Some((
+            at(name).ok_or_else(|| bad(&format!("no column \"{name}\"")))?,
+            max,
+        )),
+        None => None,
+    };
+    let from: Vec<Option<usize>> = columns.iter().map(|c| at(c)).collect();
+    if from.iter().all(Option::is_none) {
+        return Err(bad("none of its columns is one of today's"));
+    }
     let tmp = path.with_extension("csv.upgrade");
-    let mut out = CsvWriter::create(&tmp, &ENERGY_COLUMNS)?;
+    let mut out = CsvWriter::create(&tmp, columns)?;
     for line in lines {
         let cells: Vec<f64> = line.split(',').map_while(|c| c.parse().ok()).collect();
         // A torn last row, or one past the checkpoint: the rows stop there.
-        if cells.len() != head.len() || cells[step_at] > step as f64 {
+        if cells.len() != head.len() || until.is_some_and(|(k, max)| cells[k] > max) {
             break;
         }
         let row: Vec<f64> = from
@@ -666,8 +702,11 @@ pub fn run_with(
                 )));
             }
             let st = read_checkpoint(dir, &mut sim)?;
+            // Begun before the moment columns: those rows get them unknown.
+            let load_path = dir.join("ice_load.csv");
+            upgrade_csv(&load_path, &load_columns(&sim), "an ice_load.csv", None)?;
             let csv = CsvWriter::resume(
-                dir.join("ice_load.csv"),
+                load_path,
                 &load_columns(&sim),
                 st.load_rows,
                 FloatFormat::default(),
@@ -853,6 +892,7 @@ pub fn run_with(
             }
             for k in 0..3 {
                 st.acc[k] += f[k];
+                st.acc_moment[k] += sim.moment[k];
             }
             st.acc_n += 1;
             let row_due = sim.step % run.load_every as u64 == 0 || sim.step == steps;
@@ -867,6 +907,7 @@ pub fn run_with(
             if row_due {
                 let n = st.acc_n as f64;
                 let m = [st.acc[0] / n, st.acc[1] / n, st.acc[2] / n];
+                let moment = st.acc_moment.map(|a| a / n);
                 let mut row = vec![
                     sim.time,
                     m[0],
@@ -876,6 +917,7 @@ pub fn run_with(
                     sim.structure_origin().x,
                     sim.ice.bonds_broken() as f64,
                 ];
+                row.extend(moment);
                 if let Some(mount) = &sim.mount {
                     let (o, v) = (mount.offset, mount.velocity);
                     row.extend([o.x, o.y, v.x, v.y]);
@@ -894,7 +936,11 @@ pub fn run_with(
                 st.fx.push(m[0]);
                 st.fy.push(m[1]);
                 st.fz.push(m[2]);
+                for k in 0..3 {
+                    st.moment[k].push(moment[k]);
+                }
                 st.acc = [0.0; 3];
+                st.acc_moment = [0.0; 3];
                 st.acc_n = 0;
             }
             if let (true, Some(h)) = (log_due, health) {
@@ -1025,6 +1071,16 @@ fn finish_summary(
         mean_load_magnitude_n: magnitude.mean_n,
         mean_load_magnitude_engaged_n: magnitude.mean_engaged_n,
         max_load_magnitude_n: magnitude.max_n,
+        mean_moment_nm: std::array::from_fn(|k| {
+            analysis::window_mean(&st.ts, &st.moment[k], w0, w1)
+        }),
+        mean_moment_engaged_nm: engaged.map(|[a, b]| {
+            std::array::from_fn(|k| analysis::window_mean(&st.ts, &st.moment[k], a, b))
+        }),
+        max_abs_moment_nm: st
+            .moment
+            .each_ref()
+            .map(|m| m.iter().fold(0.0, |a: f64, v| a.max(v.abs()))),
         engaged_window_s: engaged,
         particles: res.particles,
         bonds: res.bonds,
