@@ -1118,13 +1118,34 @@ fn plot_redraws_a_load_history_and_names_a_missing_file() {
         let r = 1e4 * (1.0 + (3.0 * t).sin());
         csv.push_str(&format!("{t},{},{},{},{r}\n", -r, 0.1 * r, 2.0 * r));
     }
-    std::fs::write(d.join("ice_load.csv"), csv).unwrap();
+    std::fs::write(d.join("ice_load.csv"), &csv).unwrap();
     let (code, out, err) = icepd(&["plot", "."], &d);
     assert_eq!(code, 0, "{err}");
     let png = d.join("plots").join("ice_load.png");
     assert_eq!(out.trim(), "./plots/ice_load.png");
     let bytes = std::fs::read(&png).unwrap();
     assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    // A history with the load's moment gets its plot too; rows where it is unknown (NaN, a
+    // run resumed from an older checkpoint) are left out of it.
+    let with_moment: String = csv
+        .lines()
+        .enumerate()
+        .map(|(k, l)| match k {
+            0 => format!("{l},mx_nm,my_nm,mz_nm\n"),
+            1..=100 => format!("{l},NaN,NaN,NaN\n"),
+            _ => format!("{l},{k},{},-{k}\n", 2 * k),
+        })
+        .collect();
+    std::fs::write(d.join("ice_load.csv"), with_moment).unwrap();
+    let (code, out, err) = icepd(&["plot", "."], &d);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        out.lines().collect::<Vec<_>>(),
+        ["./plots/ice_load.png", "./plots/ice_moment.png"]
+    );
+    let bytes = std::fs::read(d.join("plots").join("ice_moment.png")).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    std::fs::write(d.join("ice_load.csv"), &csv).unwrap();
     // With the hull panels of a run, their pressure–area plot too; a foreign header is named.
     std::fs::write(
         d.join("hull_panels.csv"),

@@ -29,6 +29,34 @@ pub(super) fn plot_loads(
     Ok(())
 }
 
+/// `DIR/plots/ice_moment.png`: the ice load's moment about the structure's origin against
+/// time (MN·m), from the rows where it is known (a run resumed from an older checkpoint
+/// lacks it before the resume); nothing is drawn without such a row.
+pub(super) fn plot_moments(dir: &Path, ts: &[f64], m: [&[f64]; 3]) -> Result<bool, SimError> {
+    let known: Vec<usize> = (0..ts.len())
+        .filter(|&i| m.iter().all(|c| c[i].is_finite()))
+        .collect();
+    if known.is_empty() {
+        return Ok(false);
+    }
+    make_plots_dir(dir)?;
+    let t: Vec<f64> = known.iter().map(|&i| ts[i]).collect();
+    let mnm = |c: &[f64]| known.iter().map(|&i| c[i] / 1e6).collect::<Vec<f64>>();
+    let plot = output::LinePlot {
+        title: "Moment of the ice load about the structure's origin".into(),
+        x_label: "time (s)".into(),
+        y_label: "moment (MN·m)".into(),
+        series: vec![
+            output::Series::new("Mx (roll)", t.clone(), mnm(m[0])),
+            output::Series::new("My (pitch)", t.clone(), mnm(m[1])),
+            output::Series::new("Mz (yaw)", t, mnm(m[2])),
+        ],
+        ..Default::default()
+    };
+    output::line_plot_png(dir.join("plots").join("ice_moment.png"), &plot)?;
+    Ok(true)
+}
+
 /// `DIR/plots/mount.png`: a compliant structure's offset from its carriage against time (mm).
 pub(super) fn plot_mount(dir: &Path, ts: &[f64], x: &[f64], y: &[f64]) -> Result<(), SimError> {
     if ts.is_empty() {
@@ -53,11 +81,20 @@ pub(super) fn plot_mount(dir: &Path, ts: &[f64], x: &[f64], y: &[f64]) -> Result
 
 /// Redraws `DIR/plots/ice_load.png` from `DIR/ice_load.csv`, as `run` draws it at the end of a
 /// run (for results drawn by an earlier version, or a run stopped before its end),
+/// `DIR/plots/ice_moment.png` where the history has the load's moment,
 /// `DIR/plots/mount.png` where the history has a mount's offsets, and
 /// `DIR/plots/panel_pressure.png` from `DIR/hull_panels.csv` where that file is there with rows
 /// of two panel sizes in contact. Returns the plots' paths.
 pub fn replot(dir: &Path) -> Result<Vec<PathBuf>, SimError> {
     let mut drawn = vec![replot_loads(dir)?];
+    if let Some([ts, mx, my, mz]) = output::read_columns(
+        &dir.join("ice_load.csv"),
+        ["t_s", "mx_nm", "my_nm", "mz_nm"],
+    ) {
+        if plot_moments(dir, &ts, [&mx, &my, &mz])? {
+            drawn.push(dir.join("plots").join("ice_moment.png"));
+        }
+    }
     // A compliant structure's history has its offsets on the mount too.
     if let Some([ts, x, y]) =
         output::read_columns(&dir.join("ice_load.csv"), ["t_s", "mount_x_m", "mount_y_m"])

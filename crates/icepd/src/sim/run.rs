@@ -1005,6 +1005,8 @@ pub fn run_with(
             panel_csv.finish()?;
             let summary = finish_summary(&sim, dir, &res, &st, wall, t0);
             plot_loads(dir, &st.ts, &st.fx, &st.fy, &st.fz)?;
+            let [mx, my, mz] = &st.moment;
+            plot_moments(dir, &st.ts, [mx, my, mz])?;
             if sim.mount.is_some() {
                 plot_mount(dir, &st.ts, &st.mount_x, &st.mount_y)?;
             }
