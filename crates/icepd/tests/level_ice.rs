@@ -473,7 +473,12 @@ fn hull_panels_carry_the_ice_load_and_concentrate_it_on_small_panels() {
     assert!(dir.join("plots").join("panel_pressure.png").is_file());
     std::fs::remove_file(dir.join("plots").join("panel_pressure.png")).unwrap();
     let drawn = icepd::sim::replot(&dir).unwrap();
-    assert_eq!(drawn.len(), 2, "{drawn:?}");
+    let names: Vec<_> = drawn.iter().map(|p| p.file_name().unwrap()).collect();
+    assert_eq!(
+        names,
+        ["ice_load.png", "ice_moment.png", "panel_pressure.png"],
+        "{drawn:?}"
+    );
     assert!(dir.join("plots").join("panel_pressure.png").is_file());
     // A bad panel size is refused naming the key: below two lattice spacings (0.4 m here).
     let bad = toml.replace("[0.5, 1.0, 100.0]", "[0.3]");
