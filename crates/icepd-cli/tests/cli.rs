@@ -1453,6 +1453,7 @@ fn overwrite_removes_the_earlier_runs_snapshots() {
         ("images", "notes.txt"),
         ("vtk", "ice_000009.vtu"),
         ("plots", "ice_load.png"),
+        ("plots", "mount.png"),
     ] {
         std::fs::create_dir_all(o.join(sub)).unwrap();
         std::fs::write(o.join(sub).join(f), "old").unwrap();
@@ -1472,6 +1473,8 @@ fn overwrite_removes_the_earlier_runs_snapshots() {
     assert_eq!(code, 0, "{err}");
     assert!(!o.join("images/damage_top_t0009.000.png").exists());
     assert!(!o.join("vtk/ice_000009.vtu").exists());
+    // A rigid structure has no mount: the earlier run's mount plot goes, not left beside.
+    assert!(!o.join("plots/mount.png").exists());
     assert_eq!(
         std::fs::read_to_string(o.join("images/notes.txt")).unwrap(),
         "old"

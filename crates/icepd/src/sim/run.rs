@@ -651,7 +651,10 @@ fn remove_old_snapshots(dir: &Path) -> std::io::Result<()> {
             (name.starts_with("ice") || name.starts_with("structure"))
                 && (name.ends_with(".vtu") || name.ends_with(".pvd"))
         }
-        _ => name == "ice_load.png" || name == "energy.png" || name == "panel_pressure.png",
+        _ => matches!(
+            name,
+            "ice_load.png" | "ice_moment.png" | "energy.png" | "panel_pressure.png" | "mount.png"
+        ),
     };
     for sub in ["images", "vtk", "plots"] {
         let Ok(entries) = std::fs::read_dir(dir.join(sub)) else {
