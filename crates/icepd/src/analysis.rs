@@ -109,11 +109,9 @@ pub fn load_magnitude(
 }
 
 /// The moment of the ice load about the structure's origin (N·m): Σ r × f over the ice
-/// particles in contact, with r a particle's position relative to the origin and f its force
-/// on the structure (the forces Eq. 11 sums), summed in f64 in the order given. The force
-/// acts along its line through the particle; any point of that line gives the same moment, so
-/// for the wall's normal force the particle stands for the contact point exactly (hull
-/// friction acts on the surface, at most the contact range from the particle).
+/// particles in contact, with r where a particle's force f on the structure (the forces
+/// Eq. 11 sums) acts, relative to the origin (`contact::ContactForce::point`), summed in f64
+/// in the order given.
 pub fn load_moment(contacts: &[(DVec3, DVec3)]) -> DVec3 {
     contacts
         .iter()

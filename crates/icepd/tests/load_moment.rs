@@ -62,15 +62,18 @@ fn contact_at(s: &Scenario, travel: f64, v_ice: DVec3) -> (Simulation, DVec3, DV
     (sim, load, moment, on_ice)
 }
 
-/// Newton's third law for moments: the moment the structure records is minus that of its
-/// contact forces on the ice, about the same point, for the exact-surface cylinder and bow,
-/// without and with hull friction.
+/// Newton's third law for moments: without friction the moment the structure records is
+/// minus that of its contact forces on the ice, about the same point, for the exact-surface
+/// cylinder and bow. Each force acts at the surface point nearest its particle, on the
+/// particle's normal line: with hull friction the two moments differ by Σ (s − x) × f, the
+/// friction's lever from the particle to the surface, at most the contact range (one dx).
 #[test]
 fn the_load_moment_is_minus_the_moment_of_the_contact_forces_on_the_ice() {
+    use icepd::bodies::Geometry;
     for shape in [CYLINDER, BOW] {
         for mu in [0.0, 0.3] {
             let v_ice = DVec3::new(0.0, 0.5, 0.0);
-            let (_, load, moment, on_ice) = contact_at(&scenario(shape, mu), 0.3, v_ice);
+            let (sim, load, moment, on_ice) = contact_at(&scenario(shape, mu), 0.3, v_ice);
             assert!(load.x < -1e3, "{shape}, μ = {mu}: load {load}");
             // Lever arms of about a metre: the moment's scale is |F| × 1 m.
             let scale = load.length();
@@ -78,9 +81,31 @@ fn the_load_moment_is_minus_the_moment_of_the_contact_forces_on_the_ice() {
                 moment.length() > 1e-3 * scale,
                 "{shape}, μ = {mu}: {moment}"
             );
+            let origin = sim.structure_origin();
+            let dx = sim.ice.lattice.dx;
+            let (mut lever, mut friction) = (DVec3::ZERO, 0.0);
+            for c in &sim.structure_contact.recorded {
+                let x = DVec3::from_array(std::array::from_fn(|k| {
+                    sim.pos[k][c.particle as usize] as f64
+                })) - origin;
+                // On the surface, on the particle's normal line, within the contact range.
+                let (d, n) = sim.structure.shape.distance_and_normal(x);
+                assert!(sim.structure.shape.signed_distance(c.point).abs() < 1e-9);
+                assert!((x - d * n - c.point).length() < 1e-9);
+                assert!(d.abs() <= dx + 1e-12, "{d}");
+                lever += (c.point - x).cross(c.force);
+                friction += c.force.reject_from(n).length();
+            }
+            if mu == 0.0 {
+                assert!(friction < 1e-9 * scale, "{shape}: friction {friction}");
+            } else {
+                assert!(friction > 1e-2 * scale, "{shape}: friction {friction}");
+            }
+            assert!(lever.length() <= dx * friction + 1e-9 * scale);
             assert!(
-                (moment + on_ice).length() < 1e-5 * scale,
-                "{shape}, μ = {mu}: recorded {moment} against {on_ice} on the ice"
+                (moment + on_ice - lever).length() < 1e-5 * scale,
+                "{shape}, μ = {mu}: recorded {moment} against {on_ice} on the ice and \
+                 {lever} of friction's lever"
             );
         }
     }
@@ -90,11 +115,12 @@ fn the_load_moment_is_minus_the_moment_of_the_contact_forces_on_the_ice() {
 /// horizontal and point away from its axis: its load has no vertical part, no moment about
 /// the axis (yaw), and its line of action lies within the ice's thickness (My = z̄·Fx,
 /// z̄ between the lowest and highest particle centres). With friction, ice keeping pace with
-/// the cylinder but sliding across its front face in +y drags the face along +y: a yaw
-/// moment Mz = Σ (R + d)·f_t ≥ R·Fy for particles at d ≥ 0 outside it, the friction's y parts
-/// being Σ f_t cos θ.
+/// the cylinder but sliding across its face in +y drags the face along +y. The sliding
+/// velocity's part in the tangent plane is horizontal and circumferential, so friction is
+/// too, and it acts on the face, at the lever R: Mz = R·Σ|f_t|, at most R·μ·Σ|f_n|.
 #[test]
 fn a_vertical_cylinder_feels_a_yaw_moment_only_through_friction() {
+    use icepd::bodies::Geometry;
     let across = DVec3::new(0.0, 0.5, 0.0);
     let (sim, load, moment, _) = contact_at(&scenario(CYLINDER, 0.0), 0.3, across);
     let r = 0.8;
@@ -106,16 +132,27 @@ fn a_vertical_cylinder_feels_a_yaw_moment_only_through_friction() {
     let z_bar = moment.y / load.x;
     assert!(z_bar > lo && z_bar < hi, "{z_bar} not in [{lo}, {hi}]");
 
-    // The ice keeps pace with the cylinder along x and slides across its face along y; 0.1 m
-    // past the first touch, half the contact range, no particle is inside the cylinder, so
-    // every lever arm is at least R.
-    let s = scenario(CYLINDER, 0.3);
+    let (mu, s) = (0.3, scenario(CYLINDER, 0.3));
     let along = DVec3::new(Simulation::new(&s).unwrap().structure.velocity.x, 0.5, 0.0);
-    let (_, load, moment, _) = contact_at(&s, 0.1, along);
+    let (sim, load, moment, _) = contact_at(&s, 0.1, along);
     assert!(load.y > 1e-2 * load.x.abs(), "{load}");
-    let lever = moment.z / load.y;
+    let (mut tangential, mut normal) = (0.0, 0.0);
+    for c in &sim.structure_contact.recorded {
+        let (_, n) = sim.structure.shape.distance_and_normal(c.point);
+        let f_n = c.force.dot(n);
+        let f_t = c.force - f_n * n;
+        // Circumferential: horizontal and perpendicular to the radius.
+        assert!(f_t.z.abs() < 1e-9 * f_t.length() + 1e-12, "{f_t}");
+        assert!(f_t.dot(c.point).abs() < 1e-9 * r * f_t.length() + 1e-12);
+        tangential += f_t.length();
+        normal += f_n.abs();
+    }
+    assert!(tangential > 1e-2 * normal, "{tangential} against {normal}");
+    assert!(tangential <= mu * normal * (1.0 + 1e-9));
     assert!(
-        lever >= r && lever < 2.0 * r,
-        "yaw lever {lever} m against R = {r} m"
+        (moment.z - r * tangential).abs() < 1e-6 * moment.z.abs(),
+        "yaw {} N·m against R·Σ|f_t| = {} N·m",
+        moment.z,
+        r * tangential
     );
 }

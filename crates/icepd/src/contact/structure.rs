@@ -274,8 +274,19 @@ pub fn structure_ice_power(
     (load, power)
 }
 
-/// One ice particle's contact force on the structure (N), as Eq. 11 sums it.
-pub type ContactForce = (u32, DVec3);
+/// One ice particle's contact force on the structure, as Eq. 11 sums it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactForce {
+    /// The ice particle's index.
+    pub particle: u32,
+    /// Its force on the structure (N).
+    pub force: DVec3,
+    /// Where the force acts on the structure, relative to the structure's origin (m): on the
+    /// exact surface the point nearest the particle (the normal force's line through the
+    /// particle meets the surface there, and hull friction acts there); on a particle hull,
+    /// which has no surface point, the ice particle's centre.
+    pub point: DVec3,
+}
 
 /// [`structure_ice_power`], with `record` also returning each ice particle's force on the
 /// structure ([`ContactForce`], in particle order).
@@ -335,9 +346,11 @@ fn structure_ice_recorded(
                 let pv = DVec3::from_array(p);
                 let mut f = DVec3::ZERO;
                 let (mut rebound, mut crushing) = (0.0, 0.0);
+                let mut point = pv;
                 if let Some(shape) = surface {
                     let (d, n) = shape.distance_and_normal(pv);
                     if d < range {
+                        point = pv - d * n;
                         let wall = surface_wall_force(c_sh, dx, range, d);
                         let other = DVec3::new(fx[l] as f64, fy[l] as f64, fz[l] as f64);
                         let (held, vn) = exit_limited(wall, n, i, other, vel, sliding, rho, exit);
@@ -369,7 +382,11 @@ fn structure_ice_recorded(
                 );
                 apply_wall_force(f, vi, [&mut fx[l], &mut fy[l], &mut fz[l]], &mut load);
                 if record && f != DVec3::ZERO {
-                    recorded.push((i as u32, -f * vi));
+                    recorded.push(ContactForce {
+                        particle: i as u32,
+                        force: -f * vi,
+                        point,
+                    });
                 }
             }
             (load, power, recorded)
@@ -613,7 +630,11 @@ impl StructureContact {
                         );
                         apply_wall_force(f, vi, [&mut fx[l], &mut fy[l], &mut fz[l]], &mut load);
                         if record && f != DVec3::ZERO {
-                            recorded.push((i as u32, -f * vi));
+                            recorded.push(ContactForce {
+                                particle: i as u32,
+                                force: -f * vi,
+                                point: DVec3::from_array(p) - d * n,
+                            });
                         }
                     }
                     // The block's key: the least room any of its particles has left, in the

@@ -896,7 +896,7 @@ impl Simulation {
             &self.scenario.contact,
         );
         if self.record_panels {
-            let contacts = self.contacts_in_structure_frame(origin);
+            let contacts = self.contacts_in_structure_frame();
             self.moment = analysis::load_moment(&contacts).to_array();
             self.panel_loads = self.panels.loads(&contacts);
         } else {
@@ -909,16 +909,14 @@ impl Simulation {
     }
 
     /// The structure contact just applied: the force of each ice particle in contact on the
-    /// structure (those Eq. 11 sums), at its position relative to the structure's `origin`,
-    /// in particle order. The hull panels and the load's moment are read from it.
-    fn contacts_in_structure_frame(&self, origin: DVec3) -> Vec<(DVec3, DVec3)> {
+    /// structure (those Eq. 11 sums), at the point where it acts relative to the structure's
+    /// origin ([`contact::ContactForce::point`]), in particle order. The hull panels and the
+    /// load's moment are read from it.
+    fn contacts_in_structure_frame(&self) -> Vec<(DVec3, DVec3)> {
         self.structure_contact
             .recorded
             .iter()
-            .map(|&(i, f)| {
-                let p = DVec3::from_array(std::array::from_fn(|k| self.pos[k][i as usize] as f64));
-                (p - origin, f)
-            })
+            .map(|c| (c.point, c.force))
             .collect()
     }
 
