@@ -666,6 +666,15 @@ fn tables_and_fits_hold_the_case_results() {
             "fixed_edges_share",
             "ice_friction_share",
             "rest_share",
+            "mean_moment_x_nm",
+            "mean_moment_y_nm",
+            "mean_moment_z_nm",
+            "mean_moment_engaged_x_nm",
+            "mean_moment_engaged_y_nm",
+            "mean_moment_engaged_z_nm",
+            "max_abs_moment_x_nm",
+            "max_abs_moment_y_nm",
+            "max_abs_moment_z_nm",
             "case",
         ]
     );
@@ -767,6 +776,26 @@ fn tables_and_fits_hold_the_case_results() {
             share("hull_dissipation_share") > 0.0,
             "the rebound limit takes some"
         );
+        // The moments: the summary's, axis by axis. A frictionless vertical cylinder's walls
+        // push along horizontal radii, so it feels no moment about its axis at any step, while
+        // the ice's push at the waterline pitches it.
+        let moment = |k: &str, axis: usize| {
+            let cell = &row[col(&rows, &format!("{k}_{}_nm", ["x", "y", "z"][axis]))];
+            let v: f64 = cell.parse().unwrap();
+            match summary[format!("{k}_nm")][axis].as_f64() {
+                Some(m) => assert_eq!(v, m, "{k} {axis}"),
+                None => assert!(v.is_nan(), "{k} {axis}: {cell}"),
+            }
+            v
+        };
+        for k in ["mean_moment", "mean_moment_engaged", "max_abs_moment"] {
+            for axis in 0..3 {
+                moment(k, axis);
+            }
+        }
+        let pitch = moment("max_abs_moment", 1);
+        assert!(pitch > 0.0, "{pitch}");
+        assert!(moment("max_abs_moment", 2) < 1e-9 * pitch);
         let mean: f64 = row[col(&rows, "mean_resistance_n")].parse().unwrap();
         assert!(mean > 1e3, "the cylinder breaks ice: mean {mean} N");
         // The load varies about its mean: a finite, positive standard deviation.
@@ -853,6 +882,21 @@ fn tables_and_fits_hold_the_case_results() {
     let fracture: f64 = rows[1][col(&rows, "fracture_share")].parse().unwrap();
     assert!(
         line.contains(&format!("| {:.1} % |", 100.0 * fracture)),
+        "{line}"
+    );
+    // The moment table: kN·m, the engaged mean where there is one.
+    let moments = md
+        .split("## Moment of the ice load")
+        .nth(1)
+        .unwrap_or_else(|| panic!("no moment table in\n{md}"));
+    let line = moments.lines().find(|l| l.starts_with("| 0.6 |")).unwrap();
+    let engaged: f64 = rows[1][col(&rows, "mean_moment_engaged_y_nm")]
+        .parse()
+        .unwrap();
+    let whole: f64 = rows[1][col(&rows, "mean_moment_y_nm")].parse().unwrap();
+    let my = if engaged.is_finite() { engaged } else { whole };
+    assert!(
+        line.contains(&format!("| {} |", sweep::md_num(my / 1e3))),
         "{line}"
     );
     let spread_line = md
@@ -1054,7 +1098,8 @@ fn command_line_settings_apply_to_every_case() {
 }
 
 /// A sweep of a compliant structure tabulates its motion: `sweep.csv` gets the `mount_`
-/// columns after the energy's (a rigid sweep has none, `tables_and_fits_hold_the_case_results`)
+/// columns after the energy's and the moment's (a rigid sweep has none,
+/// `tables_and_fits_hold_the_case_results`)
 /// and `sweep.md` a section on the mount, from each case's `summary.json`.
 #[test]
 fn a_sweep_on_a_mount_tabulates_the_structure_s_motion() {
@@ -1080,7 +1125,10 @@ structure.mount.natural_frequency_hz = [2.0, 8.0]
         col(&rows, "mount_velocity_ratio"),
         col(&rows, "case"),
     );
-    assert_eq!(col(&rows, "mount_mean_x_m"), col(&rows, "rest_share") + 1);
+    assert_eq!(
+        col(&rows, "mount_mean_x_m"),
+        col(&rows, "max_abs_moment_z_nm") + 1
+    );
     assert_eq!(case, rows[0].len() - 1, "the case name stays last");
     let x: Vec<f64> = rows[1..]
         .iter()

@@ -38,7 +38,8 @@
 //! [`crate::PHYSICS_REVISION`], and its `scenario.resolved.toml` matches the case, so a rerun on
 //! the same DIR runs only what is missing; an unfinished case with a checkpoint of its scenario
 //! continues from there ([`CaseState`]). Outputs:
-//! `DIR/sweep.csv` and `DIR/sweep.md` (with the cases' energy budgets, [`ENERGY_COLUMNS`]),
+//! `DIR/sweep.csv` and `DIR/sweep.md` (with the cases' energy budgets, [`ENERGY_COLUMNS`], and
+//! the ice load's moments, [`MOMENT_COLUMNS`], where the cases recorded them),
 //! `DIR/fit.csv` (when fits are asked), `DIR/spread.csv`
 //! (mean, sd, extremes and change from the first case of the headline loads; two or more cases),
 //! `DIR/plots/mean_load.png`, `DIR/plots/load_histories.png` and a copy of the sweep file,

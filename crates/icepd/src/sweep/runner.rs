@@ -102,9 +102,29 @@ pub struct CaseResult {
     /// Values of [`MOUNT_COLUMNS`] for a compliant structure (`summary.json` `mount`), in
     /// order; None for a rigid one.
     pub mount: Option<[f64; MOUNT_COLUMNS.len()]>,
+    /// Values of [`MOMENT_COLUMNS`], in order; None where the summary predates the moment
+    /// (session 41).
+    pub moment: Option<[f64; MOMENT_COLUMNS.len()]>,
 }
 
-/// The columns `sweep.csv` has, after the energy's, when a case's structure is on a mount:
+/// The columns `sweep.csv` has, after the energy's, when a case's summary records the ice
+/// load's moment about the structure's origin (`summary.json` `mean_moment_nm`,
+/// `mean_moment_engaged_nm`, `max_abs_moment_nm`; docs/model.md "Moment of the ice load"):
+/// roll, pitch and yaw (about x, y, z) of each.
+pub const MOMENT_COLUMNS: [&str; 9] = [
+    "mean_moment_x_nm",
+    "mean_moment_y_nm",
+    "mean_moment_z_nm",
+    "mean_moment_engaged_x_nm",
+    "mean_moment_engaged_y_nm",
+    "mean_moment_engaged_z_nm",
+    "max_abs_moment_x_nm",
+    "max_abs_moment_y_nm",
+    "max_abs_moment_z_nm",
+];
+
+/// The columns `sweep.csv` has, after the energy's and the moment's, when a case's structure
+/// is on a mount:
 /// `summary.json` `mount` fields, prefixed `mount_`.
 pub const MOUNT_COLUMNS: [&str; 8] = [
     "mount_mean_x_m",
@@ -203,6 +223,14 @@ struct SummaryFields {
     /// Absent for a rigid structure.
     #[serde(default)]
     mount: Option<MountFields>,
+    /// Absent from summaries written before the moment was recorded (session 41); a
+    /// component null where a run resumed from an older checkpoint left it unknown.
+    #[serde(default)]
+    mean_moment_nm: Option<[Option<f64>; 3]>,
+    #[serde(default)]
+    mean_moment_engaged_nm: Option<[Option<f64>; 3]>,
+    #[serde(default)]
+    max_abs_moment_nm: Option<[Option<f64>; 3]>,
 }
 
 /// The fields of `energy` in `summary.json` a sweep reads; each absent from summaries written
@@ -815,6 +843,15 @@ fn read_result(dir: &Path, case: &Case) -> Result<CaseResult, SweepError> {
             .energy
             .map_or([f64::NAN; ENERGY_COLUMNS.len()], |e| e.shares()),
         mount: s.mount.map(|m| m.values()),
+        moment: s.mean_moment_nm.map(|mean| {
+            let axes = |v: Option<[Option<f64>; 3]>| v.unwrap_or([None; 3]).map(f);
+            let [mean, engaged, max] = [
+                axes(Some(mean)),
+                axes(s.mean_moment_engaged_nm),
+                axes(s.max_abs_moment_nm),
+            ];
+            std::array::from_fn(|i| [mean, engaged, max][i / 3][i % 3])
+        }),
     })
 }
 

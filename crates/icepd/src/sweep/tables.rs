@@ -78,6 +78,46 @@ fn energy_md(s: &mut String, sweep: &Sweep, results: &[CaseResult]) {
     }
 }
 
+/// The section of `sweep.md` on the ice load's moment, if any case's summary records it.
+fn moment_md(s: &mut String, sweep: &Sweep, results: &[CaseResult]) {
+    if !results.iter().any(|r| r.moment.is_some()) {
+        return;
+    }
+    s.push_str("\n## Moment of the ice load\n\n");
+    s.push_str("About the structure's origin (a bow's stem on the waterline, a cylinder's or cone's axis at the waterline; docs/model.md \"Moment of the ice load\"), in kN·m, axes x forward, y to port, z up: roll Mx, pitch My (> 0 bow down) and yaw Mz, their means over the engaged window (the whole mean window where there is none) and the largest |M| of a row. About another point P: M_P = M − P × F. — where a case's summary predates the moment or left it unknown.\n\n");
+    md_header(
+        s,
+        sweep,
+        &[
+            "mean Mx",
+            "mean My",
+            "mean Mz",
+            "max \\|Mx\\|",
+            "max \\|My\\|",
+            "max \\|Mz\\|",
+            "case",
+        ],
+    );
+    for r in results {
+        let Some(c) = case_of(sweep, r) else { continue };
+        let mut row = md_varied(c);
+        match r.moment {
+            Some(m) => {
+                for k in 0..3 {
+                    let engaged = m[3 + k];
+                    row.push(md_num(
+                        if engaged.is_finite() { engaged } else { m[k] } / 1e3,
+                    ));
+                }
+                row.extend(m[6..].iter().map(|v| md_num(v / 1e3)));
+            }
+            None => row.extend(std::iter::repeat_n("—".to_string(), 6)),
+        }
+        row.push(c.name.clone());
+        s.push_str(&format!("| {} |\n", row.join(" | ")));
+    }
+}
+
 /// The section of `sweep.md` on a compliant structure's motion, if any case has a mount.
 fn mount_md(s: &mut String, sweep: &Sweep, results: &[CaseResult]) {
     if !results.iter().any(|r| r.mount.is_some()) {
@@ -129,6 +169,11 @@ pub fn csv_text(sweep: &Sweep, results: &[CaseResult]) -> String {
     );
     head.extend(EXTRA_COLUMNS[..5].iter().map(|s| s.to_string()));
     head.extend(ENERGY_COLUMNS.iter().map(|s| s.to_string()));
+    // The load's moment, only in a sweep whose cases recorded it (session 41 on).
+    let moments = results.iter().any(|r| r.moment.is_some());
+    if moments {
+        head.extend(MOMENT_COLUMNS.iter().map(|s| s.to_string()));
+    }
     // A compliant structure's motion, only in a sweep that has one.
     let mounted = results.iter().any(|r| r.mount.is_some());
     if mounted {
@@ -164,6 +209,10 @@ pub fn csv_text(sweep: &Sweep, results: &[CaseResult]) -> String {
         row.push(num(r.critical_stretch_tension));
         row.push(num(r.critical_stretch_compression));
         row.extend(r.energy.iter().map(|v| num(*v)));
+        if moments {
+            let m = r.moment.unwrap_or([f64::NAN; MOMENT_COLUMNS.len()]);
+            row.extend(m.iter().map(|v| num(*v)));
+        }
         if mounted {
             let m = r.mount.unwrap_or([f64::NAN; MOUNT_COLUMNS.len()]);
             row.extend(m.iter().map(|v| num(*v)));
@@ -176,7 +225,7 @@ pub fn csv_text(sweep: &Sweep, results: &[CaseResult]) -> String {
 }
 
 /// A number for a Markdown table: whole units above 1000, else four significant digits.
-pub(crate) fn md_num(x: f64) -> String {
+pub fn md_num(x: f64) -> String {
     if !x.is_finite() {
         return "—".into();
     }
@@ -385,6 +434,7 @@ pub fn md_text(
         s.push_str(&format!("| {} |\n", row.join(" | ")));
     }
     energy_md(&mut s, sweep, results);
+    moment_md(&mut s, sweep, results);
     mount_md(&mut s, sweep, results);
     if !fits.is_empty() {
         s.push_str("\n## Linear fits\n\n");
