@@ -247,16 +247,32 @@ fn ship_from(
     let rebuilds0 = sim.ice_contact.rebuilds;
     let bonds = 2 * sim.ice.bond_count_initial();
     let t = Instant::now();
+    // The structure contact's culling, summed over the steps.
+    let mut culling = [0usize; 3];
     for _ in 0..a.steps {
         if contact_only {
             sim.contact_forces();
         } else {
             ship_step(&mut sim, a.fused_kick);
         }
+        let c = &sim.structure_contact;
+        for (sum, v) in culling
+            .iter_mut()
+            .zip([c.blocks_skipped, c.anchored, c.evaluated])
+        {
+            *sum += v;
+        }
     }
     sim.finish_kick();
     let secs = t.elapsed().as_secs_f64();
     let mut out = ship_json(&sim, kernel, bonds, a.steps, secs, contact_only);
+    let per_step = culling.map(|v| v as f64 / a.steps as f64);
+    out["structure_contact_per_step"] = serde_json::json!({
+        "blocks": sim.ice.len().div_ceil(icepd::integrator::MOTION_BLOCK),
+        "blocks_skipped": per_step[0],
+        "particles_anchored": per_step[1],
+        "particles_evaluated": per_step[2],
+    });
     out["from"] = serde_json::json!(dir.display().to_string());
     out["t_s"] = serde_json::json!(sim.time);
     out["broken_bonds"] = serde_json::json!(sim.ice.bonds_broken());

@@ -30,6 +30,18 @@ impl Rng {
 
 #[test]
 fn bounded_structure_contact_matches_the_plain_pass() {
+    parity(false);
+}
+
+/// The same with the hull's wall zone and cell clearances as a run has them
+/// (`StructureParticles::occupy_wall_zone`): particles in cells away from the hull, and
+/// beyond the cells' box, culled for their clearance, never miss a contact.
+#[test]
+fn bounded_structure_contact_with_the_wall_zone_matches_the_plain_pass() {
+    parity(true);
+}
+
+fn parity(wall_zone: bool) {
     let shape = Shape::ShipBow(
         ShipBow::new(&ShipBowConfig {
             length_m: 8.0,
@@ -44,7 +56,10 @@ fn bounded_structure_contact_matches_the_plain_pass() {
     let s = 0.5 * DX;
     let pts = shape.surface_points(s);
     let nrm: Vec<DVec3> = pts.iter().map(|p| shape.outward_normal(*p)).collect();
-    let sp = StructureParticles::new(pts, nrm, s * s * DX, DX);
+    let mut sp = StructureParticles::new(pts, nrm, s * s * DX, DX);
+    if wall_zone {
+        sp.occupy_wall_zone(&shape, DX);
+    }
     // A 12 × 12 m sheet of 2 layers at the waterline, ahead of and around the stem.
     let lattice = Lattice::new([48, 48, 2], DX, [-6.0, -6.0, -DX]);
     let mut a = PdBody::new(
@@ -81,7 +96,7 @@ fn bounded_structure_contact_matches_the_plain_pass() {
     // The bound on each block's motion, as the drift keeps it (here from the wander below).
     let mut motion = MotionBound::new(n);
     let (mut touching_steps, mut measured, mut plain_measured) = (0, 0usize, 0usize);
-    let mut skipped = 0usize;
+    let (mut skipped, mut anchored) = (0usize, 0usize);
     for step in 0..300 {
         let time = step as f64 * dt;
         // The stem starts 1 m short of the sheet's centre and sails 0.9 m.
@@ -116,6 +131,7 @@ fn bounded_structure_contact_matches_the_plain_pass() {
         }
         measured += bounded.evaluated;
         skipped += bounded.blocks_skipped;
+        anchored += bounded.anchored;
         // What the plain pass measures: every particle in an occupied cell near the hull.
         plain_measured += (0..n)
             .filter(|&i| {
@@ -147,6 +163,9 @@ fn bounded_structure_contact_matches_the_plain_pass() {
     assert!(
         touching_steps > 200,
         "the bow touched the ice on {touching_steps} steps"
+    );
+    println!(
+        "wall zone {wall_zone}: {measured} measured, {anchored} anchored, {skipped} blocks skipped"
     );
     assert!(
         measured * 2 < plain_measured,

@@ -27,6 +27,15 @@ pub struct StructureParticles {
     /// exact surface every cell that can hold a point within the contact range of any face
     /// ([`StructureParticles::occupy_wall_zone`]).
     occupied: Vec<bool>,
+    /// For the exact surface ([`StructureParticles::occupy_wall_zone`]), per cell a lower bound
+    /// on |d| at its centre (m, rounded down; NaN where none is known), and `occupied_within`,
+    /// a bound on |d| over every occupied cell: an ice particle at p in an unoccupied cell c
+    /// cannot reach an occupied cell before it has moved (relative to the structure)
+    /// clearance[c] − |p − centre(c)| − occupied_within (d is 1-Lipschitz). That keeps
+    /// particles a metre from the hull culled for half a metre of motion rather than for the
+    /// few centimetres to their cell's faces. Empty for the particle hull.
+    clearance: Vec<f32>,
+    occupied_within: f64,
     /// Per ice particle, whether it is held by a fixed edge (`ice.fixed_edges`); empty: none
     /// ([`StructureParticles::set_held`]). A held particle cannot give way, so what the
     /// structure does to it is tallied apart ([`HullPower::held_w`]), not as ice energy.
@@ -48,6 +57,8 @@ impl StructureParticles {
             volume,
             grid,
             occupied,
+            clearance: Vec::new(),
+            occupied_within: f64::INFINITY,
             held: Vec::new(),
         }
     }
@@ -62,9 +73,10 @@ impl StructureParticles {
         self.held.get(i).copied().unwrap_or(false)
     }
 
-    /// Marks as occupied every cell that can hold a point within `range` of the exact surface
+    /// Marks as occupied the cells that can hold a point within `range` of the exact surface
     /// of `shape` (|d| at the cell's centre ≤ range + the half diagonal; d is 1-Lipschitz),
-    /// for the exact-surface contact. Faces without surface particles (a bow model's aft cut
+    /// and those only, for the exact-surface contact, and records each other cell's
+    /// clearance. Faces without surface particles (a bow model's aft cut
     /// and deck, which the particle hull leaves open) then repel like the others: without
     /// this, debris catching up with the bow from behind entered the hull through the aft
     /// cut unopposed and met the wall from inside (`tests/regression_open_aft_cut.rs`).
@@ -78,16 +90,23 @@ impl StructureParticles {
     pub fn occupy_wall_zone(&mut self, shape: &crate::bodies::Shape, range: f64) {
         use crate::bodies::Geometry;
         const WALL_BLOCK: usize = 4;
+        // Only the wall zone: the surface particles' neighbourhoods, which the particle hull
+        // reads, may reach further from the surface than the contact range, and keeping them
+        // would only widen the band of ice measured in vain.
+        self.occupied.fill(false);
         let g = &self.grid;
         let [nx, ny, nz] = g.dims;
-        let reach = range + 0.5 * 3f64.sqrt() * g.cell;
+        let half_diagonal = 0.5 * 3f64.sqrt() * g.cell;
+        let reach = range + half_diagonal;
         let centre_of = |ijk: [f64; 3]| {
             DVec3::from_array(std::array::from_fn(|k| {
                 g.origin[k] + (ijk[k] + 0.5) * g.cell
             }))
         };
         let nb = [nx, ny, nz].map(|n| n.div_ceil(WALL_BLOCK));
-        let near: Vec<bool> = (0..nb[0] * nb[1] * nb[2])
+        // Per block: whether it may hold a cell within reach, and |d| at its centre with the
+        // centre (for the clearance of its cells when it holds none).
+        let blocks: Vec<(bool, f64, DVec3)> = (0..nb[0] * nb[1] * nb[2])
             .into_par_iter()
             .map(|b| {
                 let bijk = [b % nb[0], (b / nb[0]) % nb[1], b / (nb[0] * nb[1])];
@@ -103,28 +122,43 @@ impl StructureParticles {
                     *m = 0.5 * (a + z);
                     half2 += (0.5 * (z - a) * g.cell).powi(2);
                 }
-                let d = shape.signed_distance(centre_of(mid));
+                let c = centre_of(mid);
+                let d = shape.signed_distance(c).abs();
                 // A NaN distance keeps the block (its cells are tested one by one).
-                let far = d.abs() > reach + half2.sqrt() + g.cell;
-                !far
+                let far = d > reach + half2.sqrt() + g.cell;
+                (!far, d, c)
             })
             .collect();
         // Along a row of cells, a cell at |d| > reach also rules out the next cells within
-        // |d| − reach of it (the same bound).
+        // |d| − reach of it (the same bound). Each cell's clearance is the bound it was ruled
+        // out by: its own |d|, the row's last |d| less the distance along the row, or its
+        // block's centre |d| less the distance to that centre.
+        let mut clearance = vec![f32::NAN; self.occupied.len()];
         self.occupied
             .par_chunks_mut(nx)
+            .zip(clearance.par_chunks_mut(nx))
             .enumerate()
-            .for_each(|(row, occ)| {
+            .for_each(|(row, (occ, clear))| {
                 let (j, k) = (row % ny, row / ny);
+                let lower = |x: f64| {
+                    let r = x as f32;
+                    if (r as f64) > x {
+                        r.next_down()
+                    } else {
+                        r
+                    }
+                };
                 let mut i = 0;
                 while i < nx {
                     let b = i / WALL_BLOCK + nb[0] * (j / WALL_BLOCK + nb[1] * (k / WALL_BLOCK));
-                    if !near[b] {
-                        i = (i / WALL_BLOCK + 1) * WALL_BLOCK;
-                        continue;
-                    }
-                    if occ[i] {
-                        i += 1;
+                    let (near, block_d, block_c) = blocks[b];
+                    if !near {
+                        let end = ((i / WALL_BLOCK + 1) * WALL_BLOCK).min(nx);
+                        for (m, c) in clear.iter_mut().enumerate().take(end).skip(i) {
+                            let at = centre_of([m as f64, j as f64, k as f64]);
+                            *c = lower(block_d - (at - block_c).length());
+                        }
+                        i = end;
                         continue;
                     }
                     let d = shape
@@ -137,9 +171,47 @@ impl StructureParticles {
                     } else {
                         0
                     };
+                    for (m, c) in clear.iter_mut().enumerate().skip(i).take(1 + skip) {
+                        *c = lower(d - (m - i) as f64 * g.cell);
+                    }
                     i += 1 + skip;
                 }
             });
+        self.clearance = clearance;
+        // A cell is occupied when |d| ≤ reach at its centre, so |d| ≤ reach + the half
+        // diagonal anywhere in it.
+        self.occupied_within = reach + half_diagonal;
+    }
+
+    /// How far an ice particle at `p` (structure frame) in the unoccupied cell `cell` (the
+    /// cell it clamps to, outside the cells) may move relative to the structure before it can
+    /// be in an occupied cell or clamp to one, by the cell's clearance (−∞ where none is
+    /// known). Outside the cells, p's nearest point of their box stands for it: that
+    /// projection lies in the cell it clamps to and moves no more than p does.
+    #[inline]
+    fn clearance_room(&self, cell: usize, p: [f64; 3]) -> f64 {
+        let Some(&lb) = self.clearance.get(cell) else {
+            return f64::NEG_INFINITY;
+        };
+        let g = &self.grid;
+        let ijk = [
+            cell % g.dims[0],
+            (cell / g.dims[0]) % g.dims[1],
+            cell / (g.dims[0] * g.dims[1]),
+        ];
+        let mut r2 = 0.0;
+        for k in 0..3 {
+            let lo = g.origin[k];
+            let q = p[k].clamp(lo, lo + g.dims[k] as f64 * g.cell);
+            let off = q - (lo + (ijk[k] as f64 + 0.5) * g.cell);
+            r2 += off * off;
+        }
+        let room = lb as f64 - r2.sqrt() - self.occupied_within;
+        if room.is_nan() {
+            f64::NEG_INFINITY
+        } else {
+            room
+        }
     }
 }
 
@@ -448,6 +520,9 @@ pub struct StructureContact {
     pub evaluated: usize,
     /// Blocks skipped whole at the last step.
     pub blocks_skipped: usize,
+    /// Ice particles whose anchor ran out at the last step (placed again: culled anew, or
+    /// measured, `evaluated`).
+    pub anchored: usize,
     /// What crushing, friction and the rebound limit dissipated at the last step.
     pub power: HullPower,
     /// Set to have the next evaluations record each ice particle's force on the structure
@@ -464,6 +539,7 @@ impl StructureContact {
             keys: vec![f64::NEG_INFINITY; n.div_ceil(MOTION_BLOCK)],
             evaluated: 0,
             blocks_skipped: 0,
+            anchored: 0,
             power: HullPower::default(),
             record: false,
             recorded: Vec::new(),
@@ -533,8 +609,9 @@ impl StructureContact {
         const CH: usize = 2048;
         let vel = &body.v;
         let [fx, fy, fz] = body.force.split_mut();
-        // Per chunk: load, particles evaluated, blocks skipped, power, recorded forces.
-        type Chunk = ([f64; 3], usize, usize, HullPower, Vec<ContactForce>);
+        // Per chunk: load, particles evaluated, blocks skipped, particles anchored, power,
+        // recorded forces.
+        type Chunk = ([f64; 3], usize, usize, usize, HullPower, Vec<ContactForce>);
         let partial: Vec<Chunk> = fx
             .par_chunks_mut(CH)
             .zip(fy.par_chunks_mut(CH))
@@ -546,7 +623,7 @@ impl StructureContact {
                 let mut load = [0.0f64; 3];
                 let mut power = HullPower::default();
                 let mut recorded = Vec::new();
-                let (mut evaluated, mut skipped) = (0, 0);
+                let (mut evaluated, mut skipped, mut anchored) = (0, 0, 0);
                 let r = c * CH..c * CH + fx.len();
                 let (px, py, pz) = (&pos[0][r.clone()], &pos[1][r.clone()], &pos[2][r]);
                 let travel_r = travel as Real;
@@ -574,6 +651,7 @@ impl StructureContact {
                             continue;
                         }
                         let i = c * CH + l;
+                        anchored += 1;
                         let a = &mut anchors[l];
                         let q = [pos[0][i], pos[1][i], pos[2][i]];
                         let p = [
@@ -593,9 +671,11 @@ impl StructureContact {
                             a.reach = reach_down(gap - slack + travel);
                             continue;
                         }
-                        if !occupied[grid.cell_of(p)] {
+                        let cell = grid.cell_of(p);
+                        if !occupied[cell] {
                             // Culled while it stays in this cell: the distance to its faces (0 in
-                            // the border ring outside the cells, which clamps).
+                            // the border ring outside the cells, which clamps), or while it
+                            // cannot reach an occupied one (its clearance).
                             let mut room = f64::INFINITY;
                             for k in 0..3 {
                                 let t = (p[k] - grid.origin[k]) / grid.cell;
@@ -605,6 +685,7 @@ impl StructureContact {
                                     0.0
                                 };
                             }
+                            room = room.max(structure.clearance_room(cell, p));
                             a.reach = reach_down(room - slack + travel);
                             continue;
                         }
@@ -659,19 +740,20 @@ impl StructureContact {
                         *key = room + m - BLOCK_MARGIN;
                     }
                 }
-                (load, evaluated, skipped, power, recorded)
+                (load, evaluated, skipped, anchored, power, recorded)
             })
             .collect();
         let mut total = [0.0f64; 3];
-        (self.evaluated, self.blocks_skipped) = (0, 0);
+        (self.evaluated, self.blocks_skipped, self.anchored) = (0, 0, 0);
         self.power = HullPower::default();
         self.recorded.clear();
-        for (p, e, b, w, r) in partial {
+        for (p, e, b, a, w, r) in partial {
             for k in 0..3 {
                 total[k] += p[k];
             }
             self.evaluated += e;
             self.blocks_skipped += b;
+            self.anchored += a;
             self.power = self.power.add(w);
             self.recorded.extend(r);
         }
@@ -900,7 +982,9 @@ mod wall_zone_tests {
     };
 
     /// The block-culled wall zone occupies exactly the cells that testing every cell does, for
-    /// each kind of shape (the paper's bow at two contact ranges: its box has 10⁵–10⁶ cells).
+    /// each kind of shape (the paper's bow at two contact ranges: its box has 10⁵–10⁶ cells),
+    /// every surface particle's cell among them; each other cell's clearance is a lower bound
+    /// on |d| at its centre, and the bound over the occupied cells holds.
     #[test]
     fn block_culling_occupies_the_cells_the_test_of_every_cell_does() {
         let shapes = [
@@ -950,20 +1034,43 @@ mod wall_zone_tests {
             let g = &sp.grid;
             let [nx, ny, _] = g.dims;
             let reach = range + 0.5 * 3f64.sqrt() * g.cell;
-            let every: Vec<bool> = (0..before.len())
+            let distance: Vec<f64> = (0..before.len())
                 .map(|c| {
                     let ijk = [c % nx, (c / nx) % ny, c / (nx * ny)];
                     let centre = DVec3::from_array(std::array::from_fn(|k| {
                         g.origin[k] + (ijk[k] as f64 + 0.5) * g.cell
                     }));
-                    before[c] || shape.signed_distance(centre).abs() <= reach
+                    shape.signed_distance(centre).abs()
                 })
                 .collect();
+            let every: Vec<bool> = distance.iter().map(|d| *d <= reach).collect();
             let added = every
                 .iter()
                 .zip(&before)
                 .filter(|(e, b)| **e && !**b)
                 .count();
+            for (c, d) in distance.iter().enumerate() {
+                // The cells of the surface particles are in the zone.
+                let has_particle = g.start[c + 1] > g.start[c];
+                assert!(
+                    !has_particle || every[c],
+                    "cell {c} holds a particle, |d| {d}"
+                );
+                if every[c] {
+                    assert!(d + 0.5 * 3f64.sqrt() * g.cell <= sp.occupied_within + 1e-12);
+                } else {
+                    let lb = sp.clearance[c] as f64;
+                    assert!(lb <= *d, "cell {c}: clearance {lb} above |d| {d}");
+                }
+            }
+            // The clearance is of use: over the unoccupied cells it averages more than half
+            // their mean |d|.
+            let (mut lb_sum, mut d_sum) = (0.0, 0.0);
+            for (c, d) in distance.iter().enumerate().filter(|(c, _)| !every[*c]) {
+                lb_sum += (sp.clearance[c] as f64).max(0.0);
+                d_sum += d;
+            }
+            assert!(lb_sum > 0.5 * d_sum, "{lb_sum} against {d_sum}");
             println!(
                 "{:?}-like shape, range {range} m: {} cells, {added} added to the wall zone",
                 g.dims,
