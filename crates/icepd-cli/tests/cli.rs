@@ -2240,3 +2240,44 @@ fn a_floe_field_is_described_by_check_refused_when_bad_and_recorded_by_run() {
     let first: Vec<&str> = frag.lines().nth(1).unwrap().split(',').collect();
     assert_eq!(first[1].parse::<u64>().unwrap(), floes, "{frag}");
 }
+
+/// `icepd bench`: a tiny plate times its steps and reports them as JSON; a ship bench from a
+/// folder without a checkpoint is refused, naming the flag and the folder.
+#[test]
+fn bench_reports_json_and_refuses_a_folder_without_a_checkpoint() {
+    let d = scratch("bench");
+    let (code, out, err) = icepd(
+        &[
+            "bench",
+            "--case",
+            "plate",
+            "--nx",
+            "8",
+            "--ny",
+            "8",
+            "--nz",
+            "2",
+            "--steps",
+            "3",
+            "--threads",
+            "1",
+            "--json",
+        ],
+        &d,
+    );
+    assert_eq!(code, 0, "{err}");
+    let j: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(j["particles"], 128);
+    assert_eq!(j["steps"], 3);
+    assert!(j["ms_per_step"].as_f64().unwrap() > 0.0, "{j}");
+    // Every directed bond of the plate, each evaluated once a step.
+    assert!(j["bonds"].as_u64().unwrap() > 128, "{j}");
+
+    std::fs::create_dir_all(d.join("empty")).unwrap();
+    let (code, _, err) = icepd(&["bench", "--case", "ship", "--from", "empty"], &d);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("--from") && err.contains("empty") && err.contains("checkpoint"),
+        "{err}"
+    );
+}
