@@ -34,7 +34,7 @@ pub struct StructureParticles {
     /// clearance[c] − |p − centre(c)| − occupied_within (d is 1-Lipschitz). That keeps
     /// particles a metre from the hull culled for half a metre of motion rather than for the
     /// few centimetres to their cell's faces. Empty for the particle hull.
-    clearance: Vec<f32>,
+    clearance: Vec<Real>,
     occupied_within: f64,
     /// Per ice particle, whether it is held by a fixed edge (`ice.fixed_edges`); empty: none
     /// ([`StructureParticles::set_held`]). A held particle cannot give way, so what the
@@ -133,21 +133,13 @@ impl StructureParticles {
         // |d| − reach of it (the same bound). Each cell's clearance is the bound it was ruled
         // out by: its own |d|, the row's last |d| less the distance along the row, or its
         // block's centre |d| less the distance to that centre.
-        let mut clearance = vec![f32::NAN; self.occupied.len()];
+        let mut clearance = vec![Real::NAN; self.occupied.len()];
         self.occupied
             .par_chunks_mut(nx)
             .zip(clearance.par_chunks_mut(nx))
             .enumerate()
             .for_each(|(row, (occ, clear))| {
                 let (j, k) = (row % ny, row / ny);
-                let lower = |x: f64| {
-                    let r = x as f32;
-                    if (r as f64) > x {
-                        r.next_down()
-                    } else {
-                        r
-                    }
-                };
                 let mut i = 0;
                 while i < nx {
                     let b = i / WALL_BLOCK + nb[0] * (j / WALL_BLOCK + nb[1] * (k / WALL_BLOCK));
@@ -156,7 +148,7 @@ impl StructureParticles {
                         let end = ((i / WALL_BLOCK + 1) * WALL_BLOCK).min(nx);
                         for (m, c) in clear.iter_mut().enumerate().take(end).skip(i) {
                             let at = centre_of([m as f64, j as f64, k as f64]);
-                            *c = lower(block_d - (at - block_c).length());
+                            *c = reach_down(block_d - (at - block_c).length());
                         }
                         i = end;
                         continue;
@@ -172,7 +164,7 @@ impl StructureParticles {
                         0
                     };
                     for (m, c) in clear.iter_mut().enumerate().skip(i).take(1 + skip) {
-                        *c = lower(d - (m - i) as f64 * g.cell);
+                        *c = reach_down(d - (m - i) as f64 * g.cell);
                     }
                     i += 1 + skip;
                 }
@@ -185,7 +177,7 @@ impl StructureParticles {
 
     /// How far an ice particle at `p` (structure frame) in the unoccupied cell `cell` (the
     /// cell it clamps to, outside the cells) may move relative to the structure before it can
-    /// be in an occupied cell or clamp to one, by the cell's clearance (−∞ where none is
+    /// be in an occupied cell or clamp to one, by the cell's clearance (−∞ or NaN where none is
     /// known). Outside the cells, p's nearest point of their box stands for it: that
     /// projection lies in the cell it clamps to and moves no more than p does.
     #[inline]
@@ -206,12 +198,8 @@ impl StructureParticles {
             let off = q - (lo + (ijk[k] as f64 + 0.5) * g.cell);
             r2 += off * off;
         }
-        let room = lb as f64 - r2.sqrt() - self.occupied_within;
-        if room.is_nan() {
-            f64::NEG_INFINITY
-        } else {
-            room
-        }
+        // NaN where the cell's bound is unknown: the caller's `max` then ignores it.
+        lb as f64 - r2.sqrt() - self.occupied_within
     }
 }
 
